@@ -1,0 +1,1 @@
+"""ceer_rl: training and the CEER system on top of ``ceer_envs``."""

@@ -1,0 +1,125 @@
+"""Everything that touches rsl-rl (pinned >=5.5,<6) lives in this module.
+
+* :class:`RslVecEnv` adapts a :class:`~ceer_envs.vector_env.CeerVectorEnv` to
+  ``rsl_rl.env.VecEnv``: observation groups become a TensorDict of torch tensors that
+  share memory with numpy arrays (``torch.from_numpy``), actions are read as numpy
+  views of the policy's tensor.
+* :class:`CeerRunner` is rsl-rl's ``OnPolicyRunner`` with atomic checkpoints.
+* :func:`make_runner` builds the runner from a plain config dict.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from rsl_rl.env import VecEnv
+from rsl_rl.runners import OnPolicyRunner
+from tensordict import TensorDict
+
+from ceer_envs.vector_env import CeerVectorEnv
+
+CHECKPOINT_PATTERN = re.compile(r"^model_(\d+)\.pt$")
+
+
+class RslVecEnv(VecEnv):
+    """rsl-rl view of a CEER vector env (CPU tensors).
+
+    rsl-rl keeps a reference to the observation TensorDict of the step *before* the
+    env is stepped again (``PPO.act`` stores it, ``process_env_step`` copies it into
+    the rollout storage afterwards), so each step hands out a new set of arrays: one
+    memcpy of the env's float32 buffers, wrapped without further copies.
+    """
+
+    def __init__(self, env: CeerVectorEnv, device: str = "cpu") -> None:
+        if device != "cpu":
+            raise ValueError(f"RslVecEnv runs on the CPU; got device={device!r}")
+        self.env = env
+        self.num_envs = env.num_envs
+        self.num_actions = env.num_actions
+        self.max_episode_length = env.max_episode_length
+        self.device = device
+        self.cfg = {"task": type(env.cfg).__name__, "num_envs": env.num_envs, "step_dt": env.step_dt}
+        self._episode_length = torch.from_numpy(env.episode_length)
+
+    @property
+    def episode_length_buf(self) -> torch.Tensor:
+        """Episode lengths, sharing memory with the env's counters. Shape: (num_envs,)"""
+        return self._episode_length
+
+    @episode_length_buf.setter
+    def episode_length_buf(self, value: torch.Tensor) -> None:
+        # rsl-rl assigns a new tensor for random initial episode lengths
+        self.env.episode_length[:] = value.cpu().numpy()
+
+    def _obs(self) -> TensorDict:
+        groups = {g: torch.from_numpy(buf.copy()) for g, buf in self.env.observations().items()}
+        return TensorDict(groups, batch_size=[self.num_envs])
+
+    def get_observations(self) -> TensorDict:
+        return self._obs()
+
+    def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
+        info = self.env.step_inplace(actions.detach().cpu().numpy())
+        env = self.env
+        rewards = torch.from_numpy(env.rewards.reward.copy())
+        dones = torch.from_numpy((env.terminated | env.truncated).astype(np.float32))
+        extras = {"time_outs": torch.from_numpy(env.truncated.astype(np.float32)), "log": info["log"]}
+        return self._obs(), rewards, dones, extras
+
+
+def _atomic_torch_save(obj: Any, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    torch.save(obj, tmp)
+    with open(tmp, "rb") as f:
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+class CeerRunner(OnPolicyRunner):
+    """OnPolicyRunner whose checkpoints are written atomically (temp file + rename)."""
+
+    def save(self, path: str, infos: dict | None = None) -> None:
+        saved = self.alg.save()
+        saved["iter"] = self.current_learning_iteration
+        saved["infos"] = infos
+        _atomic_torch_save(saved, Path(path))
+        self.logger.save_model(path, self.current_learning_iteration)
+
+
+def latest_checkpoint(run_dir: Path) -> Path | None:
+    """The ``model_<it>.pt`` with the highest iteration in ``run_dir``, or None."""
+    best: tuple[int, Path] | None = None
+    for p in Path(run_dir).glob("model_*.pt"):
+        m = CHECKPOINT_PATTERN.match(p.name)
+        if m and (best is None or int(m.group(1)) > best[0]):
+            best = (int(m.group(1)), p)
+    return best[1] if best else None
+
+
+def make_runner(env: CeerVectorEnv, train_cfg: dict, log_dir: Path | None) -> CeerRunner:
+    """rsl-rl runner for ``env``; ``train_cfg`` is rsl-rl 5.5's dict (copied, never mutated)."""
+    return CeerRunner(RslVecEnv(env), copy.deepcopy(train_cfg), log_dir=str(log_dir) if log_dir else None,
+                      device="cpu")
+
+
+def resume(runner: CeerRunner, checkpoint: Path) -> int:
+    """Load every state (models, optimizer, iteration) of ``checkpoint``; return its iteration."""
+    runner.load(str(checkpoint))
+    return runner.current_learning_iteration
+
+
+def load_policy(checkpoint: Path, env: CeerVectorEnv, train_cfg: dict):
+    """Inference policy (obs TensorDict -> actions) from a checkpoint."""
+    runner = make_runner(env, train_cfg, log_dir=None)
+    runner.load(str(checkpoint), load_cfg={"actor": True})
+    return runner.get_inference_policy()
+
+
+def observations_td(env: CeerVectorEnv) -> TensorDict:
+    return RslVecEnv(env).get_observations()

@@ -1,0 +1,1 @@
+"""Hydra configs of ceer, packaged as ``ceer_conf`` so installed scripts find them."""

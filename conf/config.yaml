@@ -1,0 +1,22 @@
+# ceer-train: the default is what `make train` runs.
+defaults:
+  - stage: stand
+  - env: g1_stand
+  - reward: stand
+  - algo: ppo
+  - _self_
+
+seed: 0
+max_iterations: 300
+run_name: default
+# resume from the latest checkpoint in the run folder (same command after a kill)
+resume: true
+run_dir: runs/${stage.name}/${run_name}
+torch_threads: 1   # 1 learner thread: measured faster on 2 cores (BENCHMARKS.md)
+
+hydra:
+  run:
+    dir: ${run_dir}
+  job:
+    chdir: false
+  output_subdir: .hydra

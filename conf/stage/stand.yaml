@@ -1,0 +1,2 @@
+name: stand
+task: CEER/G1Stand-v0

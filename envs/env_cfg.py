@@ -1,0 +1,50 @@
+"""Configuration of a CEER vector env, as data. Tasks build these in factories."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+from ceer_envs.terms import ObsTerm, TerminationTerm, Term
+from ceer_robots.g1 import G1Options
+
+
+@dataclass(frozen=True)
+class ActionCfg:
+    """Actions are joint position offsets around the default pose, in policy units.
+
+    target_j = default_j + scale_j * clip(a_j, -clip, clip) with
+    scale_j = scale_factor * effort_limit_j / kp_j (rad per unit action).
+    """
+
+    scale_factor: float = 0.25
+    clip: float = 100.0
+
+
+@dataclass(frozen=True)
+class IntervalEvent:
+    """Call ``func(env, ids, **params)`` on each world every U(interval_range_s) seconds."""
+
+    func: Callable[..., None]
+    interval_range_s: tuple[float, float]
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class EnvCfg:
+    observations: Mapping[str, Mapping[str, ObsTerm]]
+    """Observation groups (names from shared/DESIGN.md) to their terms."""
+    rewards: Mapping[str, Term]
+    terminations: Mapping[str, TerminationTerm]
+    reset: Term
+    """Event that samples the initial state of the worlds being reset: func(env, ids, **params)."""
+    events: Mapping[str, IntervalEvent] = field(default_factory=dict)
+    robot: G1Options = field(default_factory=G1Options)
+    action: ActionCfg = field(default_factory=ActionCfg)
+    decimation: int = 4
+    """Physics substeps per policy step: 200 Hz physics, 50 Hz policy."""
+    episode_length_s: float = 20.0
+    obs_noise: bool = True
+    """Add each observation term's noise (off for evaluation)."""
+    push_decay: float = 0.9
+    """Per-step decay of the logged push velocity (privileged observation)."""

@@ -1,0 +1,1 @@
+"""Observation, reward, termination and event terms: plain functions of the env."""

@@ -1,0 +1,45 @@
+"""Views of the robot state in the batched arrays (free-joint root first)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ceer_envs import math_np
+
+if TYPE_CHECKING:
+    from ceer_envs.vector_env import CeerVectorEnv
+
+
+def root_pos_w(env: CeerVectorEnv) -> np.ndarray:
+    """Pelvis position in the world frame (m). Shape: (N, 3)"""
+    return env.sim.qpos[:, 0:3]
+
+
+def root_quat_w(env: CeerVectorEnv) -> np.ndarray:
+    """Pelvis orientation (w, x, y, z) in the world frame. Shape: (N, 4)"""
+    return env.sim.qpos[:, 3:7]
+
+
+def root_lin_vel_w(env: CeerVectorEnv) -> np.ndarray:
+    """Pelvis linear velocity in the world frame (m/s). Shape: (N, 3)"""
+    return env.sim.qvel[:, 0:3]
+
+
+def root_ang_vel_b(env: CeerVectorEnv) -> np.ndarray:
+    """Pelvis angular velocity in the pelvis frame (rad/s); MuJoCo's free-joint convention."""
+    return env.sim.qvel[:, 3:6]
+
+
+def root_lin_vel_b(env: CeerVectorEnv) -> np.ndarray:
+    return math_np.quat_rotate_inverse(root_quat_w(env), root_lin_vel_w(env))
+
+
+def joint_pos(env: CeerVectorEnv) -> np.ndarray:
+    """Actuated joint positions in JOINT_NAMES order (rad). Shape: (N, 29)"""
+    return env.sim.qpos[:, 7:]
+
+
+def joint_vel(env: CeerVectorEnv) -> np.ndarray:
+    return env.sim.qvel[:, 6:]

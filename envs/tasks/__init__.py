@@ -1,0 +1,1 @@
+"""Task factories: each returns an :class:`~ceer_envs.env_cfg.EnvCfg`."""

@@ -1,0 +1,56 @@
+"""``CEER/G1Stand-v0``: hold the default pose under random pushes."""
+
+from __future__ import annotations
+
+from ceer_envs.env_cfg import EnvCfg, IntervalEvent
+from ceer_envs.mdp import events, observations as obs, rewards as rew, terminations as term
+from ceer_envs.terms import ObsTerm, TerminationTerm, Term
+
+STAND_ROOT_HEIGHT_M = 0.75
+
+
+def make_stand_cfg(
+    push_speed_m_s: float = 0.5,
+    push_interval_s: tuple[float, float] = (3.0, 6.0),
+    joint_pos_history: int = 3,
+    action_history: int = 2,
+) -> EnvCfg:
+    """The standing task. Push pushes the pelvis by up to ``push_speed_m_s`` in x and y."""
+    proprio = {
+        "projected_gravity": ObsTerm(obs.projected_gravity, noise_std=0.05),
+        "root_ang_vel_b": ObsTerm(obs.root_ang_vel_b, noise_std=0.2, scale=0.25),
+        "joint_pos_rel": ObsTerm(obs.joint_pos_rel, noise_std=0.01, history=joint_pos_history),
+        "last_action": ObsTerm(obs.last_action, history=action_history),
+    }
+    privileged = {
+        "root_lin_vel_b": ObsTerm(obs.root_lin_vel_b),
+        "root_height": ObsTerm(obs.root_height),
+        "joint_vel": ObsTerm(obs.joint_vel, scale=0.05),
+        "actuator_torque": ObsTerm(obs.actuator_torque, scale=0.02),
+        "push_velocity": ObsTerm(obs.push_velocity),
+    }
+    rewards = {
+        "alive": Term(rew.alive, weight=2.0),
+        "upright": Term(rew.upright_exp, weight=1.0, params={"sigma": 0.3}),
+        "root_height": Term(rew.root_height_exp, weight=1.0, params={"target_m": STAND_ROOT_HEIGHT_M, "sigma": 0.1}),
+        "default_pose": Term(rew.default_pose_exp, weight=0.5, params={"sigma": 0.6}),
+        "root_lin_vel_xy": Term(rew.root_lin_vel_xy_l2, weight=-0.2),
+        "root_ang_vel": Term(rew.root_ang_vel_l2, weight=-0.05),
+        "joint_vel": Term(rew.joint_vel_l2, weight=-1e-3),
+        "action_rate": Term(rew.action_rate_l2, weight=-0.01),
+        "torque": Term(rew.torque_l2, weight=-1e-5),
+        "joint_limit": Term(rew.joint_limit_l1, weight=-1.0),
+        "termination": Term(rew.terminated, weight=-50.0),
+    }
+    terminations = {
+        "time_out": TerminationTerm(term.time_out, time_out=True),
+        "fell": TerminationTerm(term.root_height_below, params={"min_height_m": 0.45}),
+        "tilted": TerminationTerm(term.bad_orientation, params={"max_tilt_rad": 1.0}),
+    }
+    return EnvCfg(
+        observations={"proprio": proprio, "privileged": privileged},
+        rewards=rewards,
+        terminations=terminations,
+        reset=Term(events.reset_default_pose, params={"joint_pos_noise_rad": 0.1, "root_vel_noise": 0.1}),
+        events={"push": IntervalEvent(events.push_root, push_interval_s, {"max_speed_xy": push_speed_m_s})},
+    )
