@@ -109,8 +109,13 @@ def make_runner(env: CeerVectorEnv, train_cfg: dict, log_dir: Path | None) -> Ce
 
 
 def resume(runner: CeerRunner, checkpoint: Path) -> int:
-    """Load every state (models, optimizer, iteration) of ``checkpoint``; return its iteration."""
+    """Load every state (models, optimizer, iteration) of ``checkpoint``.
+
+    Returns the number of iterations completed: a checkpoint is saved at the end of
+    iteration ``iter`` (0-based), so training goes on with iteration ``iter + 1``.
+    """
     runner.load(str(checkpoint))
+    runner.current_learning_iteration += 1
     return runner.current_learning_iteration
 
 

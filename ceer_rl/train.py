@@ -47,7 +47,7 @@ def train(cfg: DictConfig) -> Path:
     ckpt = latest_checkpoint(run_dir) if cfg.resume else None
     if ckpt is not None:
         start = resume(runner, ckpt)
-        print(f"[ceer-train] resumed from {ckpt} (iteration {start})", flush=True)
+        print(f"[ceer-train] resumed from {ckpt} ({start} iterations done)", flush=True)
     remaining = int(cfg.max_iterations) - start
     if remaining <= 0:
         print(f"[ceer-train] {run_dir} already has {start} of {cfg.max_iterations} iterations; nothing to do")

@@ -1,0 +1,37 @@
+# ceer: every target installs what it needs into $(VENV) first.
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.ceer-installed
+TORCH_PIN := torch==2.13.0
+
+.PHONY: install assets test test-slow train bench lint clean
+
+install: $(STAMP)
+
+# torch first, pinned: a bare `torch` requirement would pull a multi-GB CUDA build
+$(STAMP): pyproject.toml
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check $(TORCH_PIN)
+	$(PY) -m pip install -q --disable-pip-version-check -e '.[dev]'
+	touch $(STAMP)
+
+assets: install
+	$(VENV)/bin/ceer-assets fetch
+
+test: assets
+	$(PY) -m pytest -q
+
+test-slow: assets
+	$(PY) -m pytest -q -m slow
+
+train: assets
+	$(VENV)/bin/ceer-train $(ARGS)
+
+bench: assets
+	$(PY) -m ceer_rl.bench $(ARGS)
+
+lint: install
+	$(VENV)/bin/ruff check .
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -1,0 +1,50 @@
+"""Every Hydra config composes; overrides reach the env; unknown reward names are errors."""
+
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_module
+
+from ceer_rl.config import make_env, runner_cfg
+
+CONF = Path(__file__).resolve().parents[1] / "conf"
+GROUP_OPTIONS = [(p.parent.name, p.stem) for p in sorted(CONF.glob("*/*.yaml"))]
+
+
+def _compose(overrides=()):
+    with initialize_config_module(config_module="ceer_conf", version_base=None):
+        return compose(config_name="config", overrides=list(overrides))
+
+
+def test_there_are_configs():
+    assert {g for g, _ in GROUP_OPTIONS} >= {"stage", "env", "reward", "algo"}
+
+
+@pytest.mark.parametrize("group, option", GROUP_OPTIONS)
+def test_every_config_composes(group, option):
+    cfg = _compose([f"{group}={option}"])
+    assert cfg[group] is not None
+    assert runner_cfg(cfg)["algorithm"]["class_name"] == "PPO"
+
+
+def test_reward_weight_override_reaches_env():
+    cfg = _compose(["reward.alive=3.5", "env.num_envs=2", "env.sim_threads=1"])
+    env = make_env(cfg)
+    assert env.rewards.terms["alive"].weight == 3.5
+    assert env.num_envs == 2
+
+
+def test_zero_weight_term_is_skipped():
+    env = make_env(_compose(["reward.torque=0", "env.num_envs=2", "env.sim_threads=1"]))
+    assert "torque" not in env.rewards.terms
+
+
+def test_unknown_reward_name_is_an_error():
+    cfg = _compose(["+reward.not_a_term=1.0", "env.num_envs=2"])
+    with pytest.raises(KeyError, match=r"conf/reward: unknown term\(s\) \['not_a_term'\]"):
+        make_env(cfg)
+
+
+def test_env_task_kwargs_reach_the_task():
+    env = make_env(_compose(["env.task_kwargs.joint_pos_history=5", "env.num_envs=2", "env.sim_threads=1"]))
+    assert env.obs_groups["proprio"].histories["joint_pos_rel"].shape == (2, 5, 29)

@@ -1,0 +1,49 @@
+"""ceer-train writes a run folder with config, logs and checkpoints, and resumes."""
+
+import subprocess
+import sys
+
+import torch
+
+from ceer_rl.rsl_adapter import RslVecEnv, latest_checkpoint
+from ceer_envs import make_vec_env
+
+TINY = ["env.num_envs=8", "env.sim_threads=1", "algo.num_steps_per_env=4", "algo.save_interval=1",
+        "algo.actor.hidden_dims=[16]", "algo.critic.hidden_dims=[16]"]
+
+
+def _train(run_dir, iterations):
+    cmd = [sys.executable, "-m", "ceer_rl.train", f"run_dir={run_dir}", f"max_iterations={iterations}", *TINY]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+
+
+def test_train_then_resume(tmp_path):
+    run = tmp_path / "run"
+    first = _train(run, 2)
+    assert first.returncode == 0, first.stderr[-2000:]
+    assert (run / "config.yaml").exists() and "num_envs: 8" in (run / "config.yaml").read_text()
+    assert list(run.glob("events.out.tfevents.*"))
+    assert latest_checkpoint(run).name == "model_1.pt"
+    assert "Learning iteration 1/2" in first.stdout
+    second = _train(run, 4)
+    assert second.returncode == 0, second.stderr[-2000:]
+    assert "resumed from" in second.stdout and "(2 iterations done)" in second.stdout
+    assert latest_checkpoint(run).name == "model_3.pt"
+    state = torch.load(run / "model_3.pt", weights_only=False)
+    assert state["iter"] == 3 and "optimizer_state_dict" in state
+    assert not list(run.glob(".*.tmp"))  # atomic writes leave no temporaries
+    done = _train(run, 4)
+    assert "nothing to do" in done.stdout
+
+
+def test_rsl_env_hands_out_fresh_observations():
+    env = RslVecEnv(make_vec_env("CEER/G1Stand-v0", num_envs=4, seed=0, nthread=1))
+    obs0 = env.get_observations()
+    keep = obs0["proprio"].clone()
+    obs1, rew, dones, extras = env.step(torch.zeros(4, env.num_actions))
+    torch.testing.assert_close(obs0["proprio"], keep)  # the previous step's tensors are not overwritten
+    assert obs1["proprio"].shape == (4, 151) and rew.shape == (4,) and dones.shape == (4,)
+    assert set(extras) == {"time_outs", "log"}
+    env.episode_length_buf = torch.full((4,), 7)
+    assert env.env.episode_length.tolist() == [7, 7, 7, 7]
+    assert env.episode_length_buf.tolist() == [7, 7, 7, 7]

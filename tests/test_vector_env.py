@@ -1,0 +1,156 @@
+"""The batched vector env: invariants over every registered task, determinism, resets."""
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import ceer_envs
+from ceer_envs import make_vec_env
+from ceer_envs.sim import BatchedSim
+
+TASK_IDS = sorted(ceer_envs.TASKS)
+
+
+def _rollout(env, steps, seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
+        out = env.step(rng.normal(0.0, 0.5, (env.num_envs, env.num_actions)).astype(np.float32))
+    return out
+
+
+@pytest.mark.parametrize("task_id", TASK_IDS)
+def test_spaces_shapes_and_finite(task_id):
+    env = make_vec_env(task_id, num_envs=4, seed=0, nthread=1)
+    obs, info = env.reset(seed=0)
+    assert env.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+    assert env.decimation == 4 and env.step_dt == pytest.approx(0.02)
+    assert isinstance(env.model, mujoco.MjModel)
+    assert set(obs) == set(env.single_observation_space.spaces)
+    for g, space in env.single_observation_space.spaces.items():
+        assert obs[g].shape == (4, *space.shape) and obs[g].dtype == np.float32
+    obs, rew, term, trunc, info = _rollout(env, 30, seed=1)
+    for g in obs:
+        assert np.isfinite(obs[g]).all(), g
+    assert rew.shape == term.shape == trunc.shape == (4,)
+    assert np.isfinite(rew).all()
+
+
+def test_proprio_layout_of_stand():
+    env = make_vec_env("CEER/G1Stand-v0", num_envs=2, seed=0, nthread=1)
+    # projected gravity 3 + root angular velocity 3 + 3 x 29 joint positions + 2 x 29 actions
+    assert env.single_observation_space["proprio"].shape == (3 + 3 + 3 * 29 + 2 * 29,)
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_allclose(obs["proprio"][:, 0:3], [[0, 0, -1]] * 2, atol=0.2)  # noisy gravity
+
+
+@pytest.mark.parametrize("task_id", TASK_IDS)
+def test_same_seed_same_observations_after_100_steps(task_id):
+    results = []
+    for nthread in (1, 2):
+        env = make_vec_env(task_id, num_envs=6, seed=3, nthread=nthread)
+        env.reset(seed=3)
+        results.append(_rollout(env, 100, seed=4)[0])
+    for g in results[0]:
+        np.testing.assert_array_equal(results[0][g], results[1][g])
+    env = make_vec_env(task_id, num_envs=6, seed=3, nthread=2)
+    env.reset(seed=5)
+    other = _rollout(env, 100, seed=4)[0]
+    assert not np.array_equal(other["proprio"], results[0]["proprio"])
+
+
+@pytest.mark.parametrize("task_id", TASK_IDS)
+def test_reward_equals_sum_of_logged_terms(task_id):
+    env = make_vec_env(task_id, num_envs=8, seed=0, nthread=1)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        _, rew, _, _, info = env.step(rng.normal(0, 1, (8, env.num_actions)).astype(np.float32))
+        total = sum(info["reward_terms"].values())
+        np.testing.assert_allclose(rew, total, rtol=1e-6, atol=1e-7)
+        assert set(info["reward_terms"]) == {k for k, t in env.cfg.rewards.items() if t.weight != 0}
+
+
+def test_auto_reset_of_one_world():
+    env = make_vec_env("CEER/G1Stand-v0", num_envs=4, seed=0, nthread=1)
+    env.reset(seed=0)
+    zeros = np.zeros((4, env.num_actions), np.float32)
+    for _ in range(3):
+        env.step(zeros)
+    env.sim.qpos[2, 2] = 0.2  # world 2: pelvis 20 cm above the floor -> "fell"
+    env.sim.refresh(np.array([2]))
+    obs, rew, term, trunc, info = env.step(zeros)
+    assert term.tolist() == [False, False, True, False]
+    assert env.episode_length.tolist() == [4, 4, 0, 4]
+    assert info["_final_obs"].tolist() == [False, False, True, False]
+    # the final observation saw the fall (root height 0.2); the returned one is the new episode's
+    h = env.obs_groups["privileged"].slices["root_height"].start
+    assert info["final_obs"]["privileged"][2, h] < 0.45  # below the "fell" threshold
+    assert obs["privileged"][2, h] == pytest.approx(env.stand_qpos[2], abs=0.02)
+    assert info["log"]["Episode_Termination/fell"] == 1.0
+
+
+def test_time_out_truncates():
+    env = make_vec_env("CEER/G1Stand-v0", num_envs=2, seed=0, nthread=1)
+    env.reset(seed=0)
+    env.episode_length[:] = env.max_episode_length - 1
+    _, _, term, trunc, _ = env.step(np.zeros((2, env.num_actions), np.float32))
+    assert trunc.all() and not term.any()
+    assert (env.episode_length == 0).all()
+
+
+def test_unstable_world_is_reset_alone_and_counted():
+    env = make_vec_env("CEER/G1Stand-v0", num_envs=3, seed=0, nthread=2)
+    env.reset(seed=0)
+    zeros = np.zeros((3, env.num_actions), np.float32)
+    env.step(zeros)
+    before = env.sim.qpos.copy()
+    env.sim.qvel[1, :] = np.nan
+    obs, rew, term, trunc, info = env.step(zeros)
+    assert info["unstable"].tolist() == [False, True, False]
+    assert term.tolist() == [False, True, False]
+    assert env.unstable_count == 1 and info["log"]["Metrics/unstable_worlds"] == 1.0
+    assert rew[1] == 0.0
+    assert env.episode_length.tolist() == [2, 0, 2]
+    for g in obs:
+        assert np.isfinite(obs[g]).all()
+    assert not np.array_equal(env.sim.qpos[0], before[0])  # the others went on
+    _, _, term, _, info = env.step(zeros)
+    assert not info["unstable"].any() and env.unstable_count == 1
+
+
+def test_batched_sim_matches_plain_mujoco(g1_model):
+    """Batch stepping (with a velocity write between calls) is bit-identical to mj_step."""
+    sim = BatchedSim(g1_model, 2, decimation=4, nthread=2)
+    key = g1_model.key("stand")
+    sim.set_state(np.arange(2), np.tile(key.qpos, (2, 1)), np.zeros((2, g1_model.nv)), np.tile(key.ctrl, (2, 1)))
+    d = mujoco.MjData(g1_model)
+    mujoco.mj_resetDataKeyframe(g1_model, d, key.id)
+    for k in range(5):
+        if k == 2:
+            sim.qvel[:, 0] += 0.3
+            sim.refresh(np.arange(2))
+            d.qvel[0] += 0.3
+        sim.step()
+        mujoco.mj_step(g1_model, d, 4)
+        np.testing.assert_array_equal(sim.qpos[1], d.qpos)
+        np.testing.assert_array_equal(sim.qvel[0], d.qvel)
+
+
+def test_gymnasium_string_ids():
+    env = gym.make_vec("ceer_envs:CEER/G1Stand-v0", num_envs=3, nthread=1)
+    obs, _ = env.reset(seed=0)
+    env.step(env.action_space.sample())
+    assert obs["proprio"].shape[0] == 3
+    single = gym.make("CEER/G1Stand-v0", nthread=1)
+    o, _ = single.reset(seed=0)
+    o, r, te, tr, info = single.step(single.action_space.sample())
+    assert o["proprio"].shape == single.observation_space["proprio"].shape
+    assert isinstance(r, float)
+
+
+def test_bad_actions_rejected():
+    env = make_vec_env("CEER/G1Stand-v0", num_envs=2, seed=0, nthread=1)
+    with pytest.raises(ValueError, match=r"actions: shape \(3, 29\), expected \(2, 29\)"):
+        env.step(np.zeros((3, 29), np.float32))
