@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any
 
-from ceer_envs.terms import ObsTerm, TerminationTerm, Term
+from ceer_envs.terms import ObsTerm, Term, TerminationTerm
 from ceer_robots.g1 import G1Options
 
 

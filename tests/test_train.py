@@ -5,8 +5,8 @@ import sys
 
 import torch
 
-from ceer_rl.rsl_adapter import RslVecEnv, latest_checkpoint
 from ceer_envs import make_vec_env
+from ceer_rl.rsl_adapter import RslVecEnv, latest_checkpoint
 
 TINY = ["env.num_envs=8", "env.sim_threads=1", "algo.num_steps_per_env=4", "algo.save_interval=1",
         "algo.actor.hidden_dims=[16]", "algo.critic.hidden_dims=[16]"]

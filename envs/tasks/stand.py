@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 from ceer_envs.env_cfg import EnvCfg, IntervalEvent
-from ceer_envs.mdp import events, observations as obs, rewards as rew, terminations as term
-from ceer_envs.terms import ObsTerm, TerminationTerm, Term
+from ceer_envs.mdp import events
+from ceer_envs.mdp import observations as obs
+from ceer_envs.mdp import rewards as rew
+from ceer_envs.mdp import terminations as term
+from ceer_envs.terms import ObsTerm, Term, TerminationTerm
 
 STAND_ROOT_HEIGHT_M = 0.75
 

@@ -103,7 +103,9 @@ def _add_actuators(spec: mujoco.MjSpec) -> None:
 
 
 def _add_ee_sites(spec: mujoco.MjSpec, options: G1Options) -> None:
-    for (side, palm_name), tool in zip(PALM_SITES.items(), options.tools):
+    if len(options.tools) != 2:
+        raise ValueError(f"G1Options.tools: expected (left, right), got {options.tools!r}")
+    for (side, palm_name), tool in zip(PALM_SITES.items(), options.tools, strict=True):
         if tool not in TOOL_OFFSETS_M:
             raise ValueError(f"G1Options.tools: unknown tool {tool!r}; expected one of {sorted(TOOL_OFFSETS_M)}")
         palm = spec.site(palm_name)
