@@ -53,3 +53,54 @@ def projected_gravity(q: np.ndarray) -> np.ndarray:
     g = np.zeros(q.shape[:-1] + (3,))
     g[..., 2] = -1.0
     return quat_rotate_inverse(q, g)
+
+
+def normalize(q: np.ndarray) -> np.ndarray:
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def quat_to_rotvec(q: np.ndarray) -> np.ndarray:
+    """Rotation vector (axis * angle, angle in [0, pi]) of unit quaternions. Shape: (..., 3)."""
+    q = np.where(q[..., :1] < 0.0, -q, q)  # the same rotation with w >= 0
+    sin_half = np.linalg.norm(q[..., 1:], axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(sin_half, q[..., :1])
+    # angle / sin(angle / 2) -> 2 as the angle -> 0
+    scale = np.where(sin_half > 1e-9, angle / np.maximum(sin_half, 1e-12), 2.0)
+    return q[..., 1:] * scale
+
+
+def rotvec_to_quat(v: np.ndarray) -> np.ndarray:
+    angle = np.linalg.norm(v, axis=-1, keepdims=True)
+    half = 0.5 * angle
+    # sin(half) / angle -> 1/2 as the angle -> 0
+    k = np.where(angle > 1e-9, np.sin(half) / np.maximum(angle, 1e-12), 0.5)
+    return np.concatenate((np.cos(half), v * k), axis=-1)
+
+
+def quat_slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Spherical interpolation from a (t=0) to b (t=1) along the shorter arc. t: (...,) or (..., 1)."""
+    t = np.asarray(t, dtype=float)
+    if t.ndim == a.ndim - 1:
+        t = t[..., None]
+    dot = np.sum(a * b, axis=-1, keepdims=True)
+    b = np.where(dot < 0.0, -b, b)
+    dot = np.abs(dot)
+    rel = quat_mul(quat_conj(a), b)
+    return normalize(quat_mul(a, rotvec_to_quat(quat_to_rotvec(rel) * t)))
+
+
+def wrap_angle(x: np.ndarray) -> np.ndarray:
+    """Angle wrapped to [-pi, pi)."""
+    return (np.asarray(x) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def quat_from_matrix(m: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w >= 0) of rotation matrices. Shape: (..., 3, 3) -> (..., 4)."""
+    import mujoco
+
+    flat = np.asarray(m, dtype=float).reshape(-1, 9)
+    out = np.empty((flat.shape[0], 4))
+    for i, row in enumerate(flat):
+        mujoco.mju_mat2Quat(out[i], row)
+    out = np.where(out[:, :1] < 0.0, -out, out)
+    return out.reshape(m.shape[:-2] + (4,))

@@ -1,0 +1,181 @@
+"""The EE-root command: the 16-D interface between every planner/skill and the low-level policy.
+
+Order of the 16 numbers (``COLUMNS``):
+
+    root_x, root_y, root_z, root_yaw,
+    left_x, left_y, left_z, left_rx, left_ry, left_rz,
+    right_x, right_y, right_z, right_rx, right_ry, right_rz
+
+* ``root_x, root_y`` (m) and ``root_yaw`` (rad, wrapped to [-pi, pi)): the root target in
+  the robot's *current* heading frame (origin at the current pelvis, rotated by the
+  current pelvis yaw only). ``root_z`` (m): absolute pelvis height of the target.
+* each hand: position (m) and orientation as a rotation vector (rad) in the heading
+  frame of the *root target* (origin at the target pelvis position, yaw-only rotation).
+
+From a clip (:func:`commands_from_clip`) the "current" robot is the clip's own previous
+frame, so the root part is the per-frame root displacement; in the env it is the
+simulated robot. 50 Hz. A command file is a CSV with the header ``t`` + ``COLUMNS``.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from dataclasses import astuple, dataclass, fields
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ceer_envs import math_np
+from ceer_robots.g1 import EE_SITES
+
+if TYPE_CHECKING:
+    from ceer_envs.motion import G1Kinematics, MotionClip
+
+COLUMNS: tuple[str, ...] = (
+    "root_x", "root_y", "root_z", "root_yaw",
+    "left_x", "left_y", "left_z", "left_rx", "left_ry", "left_rz",
+    "right_x", "right_y", "right_z", "right_rx", "right_ry", "right_rz",
+)
+COMMAND_DIM = len(COLUMNS)
+
+
+@dataclass(frozen=True)
+class EERootCommand:
+    """One EE-root command; see the module docstring for frames and units."""
+
+    root_x: float
+    root_y: float
+    root_z: float
+    root_yaw: float
+    left_x: float
+    left_y: float
+    left_z: float
+    left_rx: float
+    left_ry: float
+    left_rz: float
+    right_x: float
+    right_y: float
+    right_z: float
+    right_rx: float
+    right_ry: float
+    right_rz: float
+
+    def to_array(self) -> np.ndarray:
+        return np.array(astuple(self), dtype=np.float64)
+
+    @classmethod
+    def from_array(cls, values: np.ndarray) -> EERootCommand:
+        values = np.asarray(values, dtype=np.float64).reshape(-1)
+        if values.shape != (COMMAND_DIM,):
+            raise ValueError(f"EERootCommand.from_array: expected {COMMAND_DIM} values, got {values.shape[0]}")
+        if not np.isfinite(values).all():
+            raise ValueError(f"EERootCommand.from_array: non-finite value in {values.tolist()}")
+        return cls(*map(float, values))
+
+
+assert tuple(f.name for f in fields(EERootCommand)) == COLUMNS
+
+
+def heading_quat(quat_w: np.ndarray) -> np.ndarray:
+    """Yaw-only part of orientations. Shape: (..., 4)."""
+    return math_np.quat_from_yaw(math_np.yaw_from_quat(quat_w))
+
+
+def ee_root_command(
+    target_root_pos_w: np.ndarray,
+    target_root_quat_w: np.ndarray,
+    hand_pos_w: np.ndarray,
+    hand_quat_w: np.ndarray,
+    current_root_pos_w: np.ndarray,
+    current_root_quat_w: np.ndarray,
+) -> np.ndarray:
+    """Batched commands. Shapes: root (N, 3)/(N, 4); hands (N, 2, 3)/(N, 2, 4), left first.
+
+    Returns: (N, 16) in ``COLUMNS`` order.
+    """
+    n = target_root_pos_w.shape[0]
+    out = np.empty((n, COMMAND_DIM))
+    cur_h = heading_quat(current_root_quat_w)
+    delta = target_root_pos_w - current_root_pos_w
+    out[:, 0:2] = math_np.quat_rotate_inverse(cur_h, delta)[:, 0:2]
+    out[:, 2] = target_root_pos_w[:, 2]
+    yaw_delta = math_np.yaw_from_quat(target_root_quat_w) - math_np.yaw_from_quat(current_root_quat_w)
+    out[:, 3] = math_np.wrap_angle(yaw_delta)
+    tgt_h = heading_quat(target_root_quat_w)
+    for k in range(2):
+        rel = math_np.quat_rotate_inverse(tgt_h, hand_pos_w[:, k] - target_root_pos_w)
+        rot = math_np.quat_to_rotvec(math_np.quat_mul(math_np.quat_conj(tgt_h), hand_quat_w[:, k]))
+        out[:, 4 + 6 * k: 7 + 6 * k] = rel
+        out[:, 7 + 6 * k: 10 + 6 * k] = rot
+    return out
+
+
+def commands_from_clip(clip: MotionClip, kinematics: G1Kinematics | None = None) -> np.ndarray:
+    """The (T, 16) commands of a clip; frame 0 uses itself as the current robot."""
+    from ceer_envs.motion import G1Kinematics
+
+    kin = kinematics or G1Kinematics.shared()
+    clip = clip.in_joint_order()
+    sites = (EE_SITES["left"], EE_SITES["right"])
+    fk = kin.forward(clip.root_pos_w, clip.root_quat_w, clip.joint_pos, sites=sites)
+    hand_pos = np.stack([fk["site_pos_w"][s] for s in sites], axis=1)
+    hand_quat = np.stack([fk["site_quat_w"][s] for s in sites], axis=1)
+    prev = np.concatenate(([0], np.arange(clip.num_frames - 1)))
+    return ee_root_command(clip.root_pos_w, clip.root_quat_w, hand_pos, hand_quat,
+                           clip.root_pos_w[prev], clip.root_quat_w[prev])
+
+
+class CommandFileError(ValueError):
+    """A command CSV breaks the format (names the file, row/column and expectation)."""
+
+
+def write_command_csv(path: str | os.PathLike, t_s: np.ndarray, commands: np.ndarray) -> Path:
+    """Write a command file atomically: header ``t`` + COLUMNS, one row per command."""
+    path = Path(path)
+    commands = np.asarray(commands, dtype=float)
+    t_s = np.asarray(t_s, dtype=float)
+    if commands.ndim != 2 or commands.shape[1] != COMMAND_DIM or t_s.shape != (commands.shape[0],):
+        raise ValueError(f"write_command_csv: expected t (T,) and commands (T, {COMMAND_DIM}), "
+                         f"got {t_s.shape} and {commands.shape}")
+    tmp = path.with_name(f".{path.name}.tmp")
+    with tmp.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(("t", *COLUMNS))
+        for ti, row in zip(t_s, commands, strict=True):
+            w.writerow([f"{ti:.6f}", *(f"{v:.9g}" for v in row)])
+    os.replace(tmp, path)
+    return path
+
+
+def read_command_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
+    """Read a command file: (t (T,), commands (T, 16)); columns may come in any order."""
+    path = Path(path)
+    with path.open(newline="") as f:
+        rows = list(csv.reader(f))
+    if not rows:
+        raise CommandFileError(f"{path}: empty file, expected a header 't,{','.join(COLUMNS)}'")
+    header = [h.strip() for h in rows[0]]
+    missing = [c for c in ("t", *COLUMNS) if c not in header]
+    if missing:
+        raise CommandFileError(f"{path}: header lacks columns {missing}")
+    unknown = [h for h in header if h not in ("t", *COLUMNS)]
+    if unknown:
+        raise CommandFileError(f"{path}: unknown columns {unknown}")
+    idx = [header.index(c) for c in ("t", *COLUMNS)]
+    values = np.empty((len(rows) - 1, COMMAND_DIM + 1))
+    for r, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise CommandFileError(f"{path}: row {r}: {len(row)} fields, expected {len(header)}")
+        for c, i in enumerate(idx):
+            try:
+                values[r - 2, c] = float(row[i])
+            except ValueError:
+                raise CommandFileError(f"{path}: row {r}, column '{header[i]}': expected a number, "
+                                       f"got {row[i]!r}") from None
+            if not np.isfinite(values[r - 2, c]):
+                raise CommandFileError(f"{path}: row {r}, column '{header[i]}': expected a finite number")
+    if len(values) and np.any(np.diff(values[:, 0]) <= 0):
+        raise CommandFileError(f"{path}: column 't': expected strictly increasing times")
+    return values[:, 0], values[:, 1:]
