@@ -161,3 +161,243 @@ clips:
   duration_s: 6.48
   frames: 325
   split: held_out
+- id: procedural/procedural_s0_000
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 62.88
+  frames: 3145
+  split: train
+- id: procedural/procedural_s0_001
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.7
+  frames: 3086
+  split: train
+- id: procedural/procedural_s0_002
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.0
+  frames: 3051
+  split: train
+- id: procedural/procedural_s0_003
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.14
+  frames: 3058
+  split: held_out
+- id: procedural/procedural_s0_004
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.06
+  frames: 3054
+  split: train
+- id: procedural/procedural_s0_005
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 62.3
+  frames: 3116
+  split: train
+- id: procedural/procedural_s0_006
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.66
+  frames: 3084
+  split: train
+- id: procedural/procedural_s0_007
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.96
+  frames: 3099
+  split: train
+- id: procedural/procedural_s0_008
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.74
+  frames: 3088
+  split: train
+- id: procedural/procedural_s0_009
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 60.44
+  frames: 3023
+  split: train
+- id: procedural/procedural_s0_010
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.5
+  frames: 3076
+  split: train
+- id: procedural/procedural_s0_011
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 60.12
+  frames: 3007
+  split: train
+- id: procedural/procedural_s0_012
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.48
+  frames: 3075
+  split: train
+- id: procedural/procedural_s0_013
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.68
+  frames: 3085
+  split: train
+- id: procedural/procedural_s0_014
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 62.02
+  frames: 3102
+  split: train
+- id: procedural/procedural_s0_015
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 60.78
+  frames: 3040
+  split: train
+- id: procedural/procedural_s0_016
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 62.86
+  frames: 3144
+  split: train
+- id: procedural/procedural_s0_017
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 62.7
+  frames: 3136
+  split: train
+- id: procedural/procedural_s0_018
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.2
+  frames: 3061
+  split: train
+- id: procedural/procedural_s0_019
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 60.0
+  frames: 3001
+  split: train
+- id: procedural/procedural_s0_020
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.78
+  frames: 3090
+  split: train
+- id: procedural/procedural_s0_021
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 59.98
+  frames: 3000
+  split: train
+- id: procedural/procedural_s0_022
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.36
+  frames: 3069
+  split: held_out
+- id: procedural/procedural_s0_023
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.3
+  frames: 3066
+  split: train
+- id: procedural/procedural_s0_024
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 62.0
+  frames: 3101
+  split: held_out
+- id: procedural/procedural_s0_025
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.94
+  frames: 3098
+  split: train
+- id: procedural/procedural_s0_026
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.8
+  frames: 3091
+  split: train
+- id: procedural/procedural_s0_027
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 61.08
+  frames: 3055
+  split: train
+- id: procedural/procedural_s0_028
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 62.38
+  frames: 3120
+  split: train
+- id: procedural/procedural_s0_029
+  source: procedural
+  package: ceer
+  license: Apache-2.0 (the project's own, made by `ceer-motions generate`)
+  category: ''
+  duration_s: 60.82
+  frames: 3042
+  split: train

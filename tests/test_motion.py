@@ -11,7 +11,7 @@ import pytest
 from ceer_envs import math_np
 from ceer_envs.motion import G1Kinematics, MotionFormatError, load_motion, save_motion
 from ceer_envs.motion.manifest import read_manifest
-from ceer_envs.motion.sources import SOURCES, held_out
+from ceer_envs.motion.sources import GENERATED, SOURCES, held_out
 from ceer_robots import assets
 
 REPO = Path(__file__).resolve().parents[1]
@@ -112,9 +112,44 @@ def test_committed_manifest_holds_out_ten_percent_per_source():
     for c in manifest["clips"]:
         by_source.setdefault(c["source"], []).append(c)
         assert c["license"] and c["duration_s"] > 0
-    assert set(by_source) == set(SOURCES)
+    assert set(by_source) == set(SOURCES) | set(GENERATED)
     for src, clips in by_source.items():
         n_held = sum(c["split"] == "held_out" for c in clips)
         assert n_held >= math.ceil(0.1 * len(clips)) and n_held < len(clips), src
         assert {c["id"].split("/")[1] for c in clips if c["split"] == "held_out"} == held_out(
             [c["id"].split("/")[1] for c in clips])
+
+
+def test_library_interpolates_and_clamps(kin):
+    from ceer_envs.motion.library import MotionLibrary
+
+    a = _standing_clip(kin, frames=11, speed_x=1.0)
+    b = _standing_clip(kin, frames=26, speed_x=-0.5)
+    b.name = "back"
+    lib = MotionLibrary([a, b], bin_s=0.1)
+    assert lib.num_clips == 2 and lib.lengths.tolist() == [11, 26]
+    fr = lib.frame(np.array([0, 1, 1, 0]), np.array([0.01, 0.02, 0.5, 9.0]))
+    # clip 0 at 0.01 s: halfway between frames 0 and 1 of a 1 m/s walk -> x = 0.01
+    assert fr.body_pos_w[0, 0, 0] == pytest.approx(0.01)
+    assert fr.body_pos_w[1, 0, 0] == pytest.approx(-0.01)
+    assert fr.body_pos_w[2, 0, 0] == pytest.approx(-0.25)
+    assert fr.body_pos_w[3, 0, 0] == pytest.approx(0.2)  # clamped to the end (0.2 s)
+    np.testing.assert_allclose(np.linalg.norm(fr.body_quat_w, axis=-1), 1.0)
+    assert lib.ended(np.array([0, 1]), np.array([0.2, 0.2])).tolist() == [True, False]
+
+
+def test_adaptive_sampling_prefers_failing_bins(kin):
+    from ceer_envs.motion.library import MotionLibrary
+
+    lib = MotionLibrary([_standing_clip(kin, frames=51)], bin_s=0.1, uniform_ratio=0.2)
+    assert len(lib.bin_clip) == 10
+    rng = np.random.default_rng(0)
+    clip_ids, t = lib.sample(2000, rng)
+    assert (clip_ids == 0).all() and t.min() >= 0 and t.max() <= 1.0
+    assert np.bincount(lib.bin_of(clip_ids, t), minlength=10).min() > 120  # near uniform
+    for _ in range(50):  # episodes started in bin 7 always fail, the others never
+        starts = rng.uniform(0, 1.0, 200)
+        lib.update_failures(np.zeros(200, int), starts, lib.bin_of(np.zeros(200, int), starts) == 7)
+    p = lib.bin_probabilities()
+    assert p.sum() == pytest.approx(1.0)
+    assert p[7] == pytest.approx(0.8 + 0.02, abs=1e-6) and p[0] == pytest.approx(0.02)

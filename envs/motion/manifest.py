@@ -8,7 +8,7 @@ from pathlib import Path
 import yaml
 
 from ceer_envs.motion.clip import load_motion
-from ceer_envs.motion.sources import SOURCES, held_out, library_dir
+from ceer_envs.motion.sources import GENERATED, SOURCES, held_out, library_dir
 
 SPLITS = ("train", "held_out")
 
@@ -17,7 +17,9 @@ def build_manifest(lib: Path | None = None) -> dict:
     """The manifest of every converted clip under ``lib`` (default: the library cache)."""
     lib = lib or library_dir()
     clips = []
-    for name, src in SOURCES.items():
+    origins = {name: (src.wheel.requirement, src.license) for name, src in SOURCES.items()}
+    origins.update({name: ("ceer", licence) for name, licence in GENERATED.items()})
+    for name, (package, licence) in origins.items():
         files = sorted((lib / name).glob("*.npz"))
         test = held_out([f.stem for f in files])
         for f in files:
@@ -26,8 +28,8 @@ def build_manifest(lib: Path | None = None) -> dict:
             clips.append({
                 "id": f"{name}/{f.stem}",
                 "source": name,
-                "package": src.wheel.requirement,
-                "license": src.license,
+                "package": package,
+                "license": licence,
                 "category": str(category) if category is not None else "",
                 "duration_s": round(clip.duration_s, 2),
                 "frames": clip.num_frames,

@@ -61,6 +61,12 @@ SOURCES: dict[str, MotionSource] = {
 }
 
 
+GENERATED: dict[str, str] = {
+    "procedural": "Apache-2.0 (the project's own, made by `ceer-motions generate`)",
+}
+"""Library folders made by the project's own tools, with their licence."""
+
+
 def library_dir() -> Path:
     """Folder of the converted clips."""
     return assets.cache_dir() / "motions"

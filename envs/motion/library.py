@@ -1,0 +1,122 @@
+"""Many clips in flat arrays, sampled for N worlds at once, with failure-weighted bins.
+
+Time-indexed lookups interpolate between frames: positions and joints linearly,
+orientations by slerp. Adaptive sampling splits every clip into bins of ``bin_s``
+seconds; a bin's weight is a moving average of the failure rate of episodes that
+started in it, mixed with a uniform share so every bin keeps being visited.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ceer_envs import math_np
+from ceer_envs.motion.clip import MotionClip, load_motion
+
+_POS_KEYS = ("joint_pos", "joint_vel", "body_pos_w", "body_lin_vel_w", "body_ang_vel_w")
+
+
+@dataclass
+class MotionFrame:
+    """Reference state of N worlds. Shapes: (N, 29), (N, B, 3), (N, B, 4)."""
+
+    joint_pos: np.ndarray
+    joint_vel: np.ndarray
+    body_pos_w: np.ndarray
+    body_quat_w: np.ndarray
+    body_lin_vel_w: np.ndarray
+    body_ang_vel_w: np.ndarray
+
+
+class MotionLibrary:
+    def __init__(self, clips: list[MotionClip], bin_s: float = 1.0, uniform_ratio: float = 0.1,
+                 failure_ema: float = 0.1) -> None:
+        if not clips:
+            raise ValueError("MotionLibrary needs at least one clip")
+        self.fps = clips[0].fps
+        self.body_names = clips[0].body_names
+        for c in clips:
+            if c.fps != self.fps or c.body_names != self.body_names:
+                raise ValueError(f"clip {c.name!r}: fps {c.fps} and bodies must match the first clip "
+                                 f"({self.fps} fps); resample it with G1Kinematics.resample")
+        clips = [c.in_joint_order() for c in clips]
+        self.names = [c.name for c in clips]
+        self.lengths = np.array([c.num_frames for c in clips])
+        self.starts = np.concatenate(([0], np.cumsum(self.lengths)[:-1]))
+        self.durations_s = (self.lengths - 1) / self.fps
+        self.arrays = {k: np.concatenate([getattr(c, k) for c in clips]) for k in (*_POS_KEYS, "body_quat_w")}
+        # bins
+        nbins = np.maximum(1, np.ceil(self.durations_s / bin_s - 1e-9).astype(int))
+        self.bin_clip = np.repeat(np.arange(len(clips)), nbins)
+        self.bin_t0 = np.concatenate([np.arange(n) * bin_s for n in nbins])
+        self.bin_t1 = np.minimum(self.bin_t0 + bin_s, self.durations_s[self.bin_clip])
+        self.uniform_ratio = uniform_ratio
+        self.failure_ema = failure_ema
+        self.bin_failure_rate = np.zeros(len(self.bin_clip))
+        """Moving average of the failure rate of episodes started in each bin."""
+
+    @classmethod
+    def from_paths(cls, paths: list[Path], **kwargs) -> MotionLibrary:
+        """Clips from files and folders of ``.npz``."""
+        files: list[Path] = []
+        for p in map(Path, paths):
+            files.extend(sorted(p.rglob("*.npz")) if p.is_dir() else [p])
+        if not files:
+            raise FileNotFoundError(f"no .npz clips in {[str(p) for p in paths]}")
+        return cls([load_motion(f) for f in files], **kwargs)
+
+    @property
+    def num_clips(self) -> int:
+        return len(self.names)
+
+    def bin_probabilities(self) -> np.ndarray:
+        nb = len(self.bin_clip)
+        total = self.bin_failure_rate.sum()
+        weighted = self.bin_failure_rate / total if total > 0 else np.full(nb, 1.0 / nb)
+        return (1.0 - self.uniform_ratio) * weighted + self.uniform_ratio / nb
+
+    def sample(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """Start points of n episodes: (clip ids (n,), times in s (n,))."""
+        b = rng.choice(len(self.bin_clip), size=n, p=self.bin_probabilities())
+        t = rng.uniform(self.bin_t0[b], self.bin_t1[b])
+        return self.bin_clip[b], t
+
+    def bin_of(self, clip_ids: np.ndarray, times_s: np.ndarray) -> np.ndarray:
+        first = np.searchsorted(self.bin_clip, clip_ids, side="left")
+        last = np.searchsorted(self.bin_clip, clip_ids, side="right") - 1
+        k = np.floor(times_s / np.maximum(self.bin_t1[first] - self.bin_t0[first], 1e-9)).astype(int)
+        return np.clip(first + k, first, last)
+
+    def update_failures(self, clip_ids: np.ndarray, start_times_s: np.ndarray, failed: np.ndarray) -> None:
+        """Feed back finished episodes: where they started and whether they failed."""
+        if len(clip_ids) == 0:
+            return
+        bins = self.bin_of(np.asarray(clip_ids), np.asarray(start_times_s))
+        count = np.bincount(bins, minlength=len(self.bin_clip))
+        fails = np.bincount(bins, weights=np.asarray(failed, dtype=float), minlength=len(self.bin_clip))
+        seen = count > 0
+        a = self.failure_ema
+        self.bin_failure_rate[seen] = (1 - a) * self.bin_failure_rate[seen] + a * fails[seen] / count[seen]
+
+    def frame(self, clip_ids: np.ndarray, times_s: np.ndarray) -> MotionFrame:
+        """Interpolated reference at ``times_s`` (clamped to each clip's end)."""
+        clip_ids = np.asarray(clip_ids)
+        f = np.clip(np.asarray(times_s, dtype=float), 0.0, self.durations_s[clip_ids]) * self.fps
+        i0 = np.minimum(np.floor(f).astype(int), self.lengths[clip_ids] - 1)
+        i1 = np.minimum(i0 + 1, self.lengths[clip_ids] - 1)
+        a = f - i0
+        g0, g1 = self.starts[clip_ids] + i0, self.starts[clip_ids] + i1
+        out = {}
+        for key in _POS_KEYS:
+            arr = self.arrays[key]
+            w = a.reshape((-1,) + (1,) * (arr.ndim - 1))
+            out[key] = (1.0 - w) * arr[g0] + w * arr[g1]
+        q = self.arrays["body_quat_w"]
+        out["body_quat_w"] = math_np.quat_slerp(q[g0], q[g1], np.broadcast_to(a[:, None], q[g0].shape[:-1]))
+        return MotionFrame(**out)
+
+    def ended(self, clip_ids: np.ndarray, times_s: np.ndarray) -> np.ndarray:
+        return np.asarray(times_s) >= self.durations_s[np.asarray(clip_ids)]

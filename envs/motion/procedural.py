@@ -1,0 +1,258 @@
+"""Procedural whole-body motions that cover the EE workspace, solved by differential IK (mink).
+
+A clip is a seeded sequence of segments, each a minimum-jerk move of IK targets
+followed by a hold:
+
+* ``reach``: new hand targets from one of the workspace regions of the paper's tasks
+  (surfaces of 0.5-0.7 m, a whiteboard at chest height, objects near the floor,
+  two-hand symmetric holds, rest), with a pelvis height that lets the robot squat or
+  bend at the waist for low targets;
+* ``step``: one foot moves to a new planted pose (the pelvis shifts over the stance
+  foot first);
+* ``turn``: two steps that rotate both feet about the pelvis.
+
+Every 20 ms frame runs a few IK iterations from the previous solution with the feet
+as high-weight frame tasks (planted), the pelvis, both EE sites, a posture prior and
+the joint limits; the clip records the solved configuration with our forward
+kinematics, so it is kinematically exact whatever the targets' reachability.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mink
+import numpy as np
+
+from ceer_envs import math_np
+from ceer_envs.motion.clip import MotionClip
+from ceer_envs.motion.kinematics import G1Kinematics
+from ceer_robots.g1 import EE_SITES
+
+FPS = 50.0
+FEET = {"left": "left_ankle_roll_link", "right": "right_ankle_roll_link"}
+
+REGIONS: dict[str, dict] = {
+    # hand targets: x forward / y outward (per hand) in the pelvis heading frame, z in the world
+    "table": {"x": (0.25, 0.50), "y": (0.05, 0.40), "z": (0.55, 0.95)},
+    "whiteboard": {"x": (0.30, 0.50), "y": (-0.05, 0.35), "z": (0.85, 1.25)},
+    "floor": {"x": (0.20, 0.45), "y": (0.05, 0.35), "z": (0.10, 0.40)},
+    "hold": {"x": (0.25, 0.45), "y": (0.12, 0.25), "z": (0.60, 1.00)},
+    "rest": {"x": (0.05, 0.25), "y": (0.15, 0.30), "z": (0.55, 0.85)},
+}
+SEGMENT_WEIGHTS = {"reach": 0.7, "step": 0.15, "turn": 0.15}
+IK_GAIN = 0.5
+HAND_LM_DAMPING = 1.0
+IK_DAMPING = 0.1
+
+
+def min_jerk(s: np.ndarray) -> np.ndarray:
+    """Minimum-jerk profile on [0, 1]: 10 s^3 - 15 s^4 + 6 s^5."""
+    s = np.clip(s, 0.0, 1.0)
+    return s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+@dataclass
+class _Targets:
+    pelvis_xy: np.ndarray
+    pelvis_z: float
+    pelvis_yaw: float
+    pelvis_pitch: float
+    hands_h: np.ndarray  # (2, 3): x, y in the pelvis heading frame, z in the world
+    feet: dict  # side -> (xy (2,), yaw)
+
+    def copy(self) -> _Targets:
+        return _Targets(self.pelvis_xy.copy(), self.pelvis_z, self.pelvis_yaw, self.pelvis_pitch,
+                        self.hands_h.copy(), {k: (v[0].copy(), v[1]) for k, v in self.feet.items()})
+
+
+class ProceduralGenerator:
+    """Seeded generator of procedural clips on the project's G1."""
+
+    def __init__(self, kinematics: G1Kinematics | None = None, ik_iterations: int = 3) -> None:
+        self.kin = kinematics or G1Kinematics.shared()
+        self.model = self.kin.model
+        self.ik_iterations = ik_iterations
+        self.stand_q = self.model.key("stand").qpos.copy()
+        self.joint_range = self.model.jnt_range[1:]
+
+    # ------------------------------------------------------------------ IK setup
+    def _new_solver(self):
+        cfg = mink.Configuration(self.model)
+        cfg.update(self.stand_q)
+        tasks = {
+            "pelvis": mink.FrameTask("pelvis", "body", position_cost=[2.0, 2.0, 20.0], orientation_cost=5.0,
+                                     gain=IK_GAIN),
+            "left_foot": mink.FrameTask(FEET["left"], "body", position_cost=200.0, orientation_cost=100.0,
+                                        gain=IK_GAIN),
+            "right_foot": mink.FrameTask(FEET["right"], "body", position_cost=200.0, orientation_cost=100.0,
+                                         gain=IK_GAIN),
+            # Levenberg-Marquardt damping on the hands: unreachable targets otherwise make the
+            # solution chatter between neighbouring configurations (100 rad/s joint spikes)
+            "left_hand": mink.FrameTask(EE_SITES["left"], "site", position_cost=8.0, orientation_cost=0.05,
+                                        gain=IK_GAIN, lm_damping=HAND_LM_DAMPING),
+            "right_hand": mink.FrameTask(EE_SITES["right"], "site", position_cost=8.0, orientation_cost=0.05,
+                                         gain=IK_GAIN, lm_damping=HAND_LM_DAMPING),
+        }
+        posture_cost = np.full(self.model.nv, 0.05)
+        posture_cost[:6] = 0.0
+        posture_cost[6 + 12] = 1.0  # waist yaw: keep the torso facing the heading
+        posture_cost[6 + 13] = 1.0  # waist roll
+        tasks["posture"] = mink.PostureTask(self.model, cost=posture_cost)
+        tasks["posture"].set_target(self.stand_q)
+        for t in tasks.values():
+            if isinstance(t, mink.FrameTask):
+                t.set_target_from_configuration(cfg)
+        hand_rot = {side: cfg.get_transform_frame_to_world(EE_SITES[side], "site").rotation() for side in EE_SITES}
+        return cfg, tasks, hand_rot
+
+    def _initial_targets(self, cfg) -> _Targets:
+        feet = {}
+        for side, body in FEET.items():
+            tf = cfg.get_transform_frame_to_world(body, "body")
+            feet[side] = (tf.translation()[:2].copy(), 0.0)
+        hands = np.array([cfg.get_transform_frame_to_world(EE_SITES[s], "site").translation() for s in ("left",
+                                                                                                       "right")])
+        pelvis = cfg.get_transform_frame_to_world("pelvis", "body").translation()
+        hands[:, :2] -= pelvis[:2]
+        return _Targets(pelvis[:2].copy(), float(pelvis[2]), 0.0, 0.0, hands, feet)
+
+    # ----------------------------------------------------------- target sampling
+    def _sample_reach(self, rng: np.random.Generator, cur: _Targets) -> _Targets:
+        new = cur.copy()
+        region = rng.choice(list(REGIONS), p=[0.25, 0.2, 0.2, 0.2, 0.15])
+        r = REGIONS[region]
+        x, z = rng.uniform(*r["x"]), rng.uniform(*r["z"])
+        hands = np.empty((2, 3))
+        for k, sign in enumerate((1.0, -1.0)):
+            if region == "hold":  # symmetric two-hand hold
+                hands[k] = (x, sign * rng.uniform(*r["y"]) if k == 0 else -hands[0, 1], z)
+            else:
+                hands[k] = (rng.uniform(*r["x"]), sign * rng.uniform(*r["y"]), rng.uniform(*r["z"]))
+        if region in ("whiteboard", "floor", "table") and rng.random() < 0.5:
+            # one hand works, the other goes to rest
+            rest = REGIONS["rest"]
+            k = int(rng.integers(2))
+            hands[k] = (rng.uniform(*rest["x"]), (1.0 if k == 0 else -1.0) * rng.uniform(*rest["y"]),
+                        rng.uniform(*rest["z"]))
+        new.hands_h = hands
+        low = hands[:, 2].min()
+        # squat for low targets: pelvis from 0.76 m down to 0.45 m
+        new.pelvis_z = float(np.clip(0.76 - 0.9 * max(0.0, 0.6 - low) + rng.normal(0, 0.02), 0.45, 0.78))
+        new.pelvis_pitch = float(rng.uniform(-0.05, 0.25) if low < 0.5 else rng.uniform(-0.05, 0.1))
+        new.pelvis_yaw = cur.pelvis_yaw + float(rng.uniform(-0.2, 0.2))
+        return new
+
+    def _feet_mid(self, t: _Targets) -> np.ndarray:
+        return 0.5 * (t.feet["left"][0] + t.feet["right"][0])
+
+    def _sample_steps(self, rng: np.random.Generator, cur: _Targets, turn: bool) -> list[tuple[str, _Targets]]:
+        """One step, or two turning steps; each entry is (swing side, targets after the step)."""
+        out = []
+        t = cur.copy()
+        yaw_total = float(rng.uniform(0.3, 0.8) * rng.choice([-1, 1])) if turn else 0.0
+        shift = np.zeros(2) if turn else rng.uniform([-0.15, -0.12], [0.2, 0.12])
+        center = self._feet_mid(t) + math_np.quat_rotate(math_np.quat_from_yaw(t.pelvis_yaw),
+                                                         np.array([*shift, 0.0]))[:2]
+        new_yaw = t.pelvis_yaw + yaw_total
+        first = ("left", "right") if (yaw_total > 0 or (not turn and shift[1] > 0)) else ("right", "left")
+        for side in first if turn or rng.random() < 0.5 else first[:1]:
+            t = t.copy()
+            offset = np.array([0.0, 0.11 if side == "left" else -0.11, 0.0])
+            xy = center + math_np.quat_rotate(math_np.quat_from_yaw(new_yaw), offset)[:2]
+            t.feet[side] = (xy, new_yaw)
+            t.pelvis_yaw = 0.5 * (t.feet["left"][1] + t.feet["right"][1])
+            t.pelvis_xy = self._feet_mid(t)
+            out.append((side, t))
+        return out
+
+    # ------------------------------------------------------------------ solving
+    def _set_targets(self, tasks, hand_rot, t: _Targets, swing: str | None, lift: float, stance_shift: float) -> None:
+        heading = math_np.quat_from_yaw(np.array(t.pelvis_yaw))
+        pelvis_xy = t.pelvis_xy.copy()
+        if swing is not None:  # move the pelvis over the stance foot while the other foot swings
+            stance = "right" if swing == "left" else "left"
+            pelvis_xy = (1 - stance_shift) * pelvis_xy + stance_shift * t.feet[stance][0]
+        pitch_q = math_np.rotvec_to_quat(np.array([0.0, t.pelvis_pitch, 0.0]))
+        pelvis_q = math_np.quat_mul(heading, pitch_q)
+        tasks["pelvis"].set_target(mink.SE3.from_rotation_and_translation(
+            mink.SO3(pelvis_q), np.array([*pelvis_xy, t.pelvis_z])))
+        for side in ("left", "right"):
+            xy, yaw = t.feet[side]
+            z = self._foot_z + (lift if side == swing else 0.0)
+            tasks[f"{side}_foot"].set_target(mink.SE3.from_rotation_and_translation(
+                mink.SO3(math_np.quat_from_yaw(np.array(yaw))), np.array([*xy, z])))
+        for k, side in enumerate(("left", "right")):
+            rel = np.array([t.hands_h[k, 0], t.hands_h[k, 1], 0.0])
+            pos = np.array([*(pelvis_xy + math_np.quat_rotate(heading, rel)[:2]), t.hands_h[k, 2]])
+            rot = mink.SO3(math_np.quat_mul(heading, hand_rot[side].wxyz))
+            tasks[f"{side}_hand"].set_target(mink.SE3.from_rotation_and_translation(rot, pos))
+
+    def _solve(self, cfg, tasks, limits) -> np.ndarray:
+        for _ in range(self.ik_iterations):
+            vel = mink.solve_ik(cfg, list(tasks.values()), 1.0 / FPS, "daqp", damping=IK_DAMPING, limits=limits)
+            cfg.integrate_inplace(vel, 1.0 / FPS)
+        return cfg.q.copy()
+
+    def generate(self, duration_s: float, seed: int, name: str | None = None) -> MotionClip:
+        """One clip of about ``duration_s`` seconds (whole segments), reproducible by ``seed``."""
+        rng = np.random.default_rng(seed)
+        cfg, tasks, hand_rot = self._new_solver()
+        limits = [mink.ConfigurationLimit(self.model)]
+        cur = self._initial_targets(cfg)
+        self._foot_z = float(cfg.get_transform_frame_to_world(FEET["left"], "body").translation()[2])
+        frames: list[np.ndarray] = []
+
+        def move(start: _Targets, end: _Targets, seconds: float, swing: str | None = None) -> None:
+            n = max(2, int(round(seconds * FPS)))
+            for i in range(1, n + 1):
+                s = i / n
+                a = float(min_jerk(np.array(s)))
+                t = _blend(start, end, a)
+                lift = 0.06 * np.sin(np.pi * s) if swing else 0.0
+                shift = float(np.sin(np.pi * min(1.0, 1.4 * s))) * 0.8 if swing else 0.0
+                if swing:  # the swing foot moves only in the middle of the step
+                    sf = float(min_jerk(np.array((s - 0.2) / 0.6)))
+                    foot_start, foot_end = start.feet[swing], end.feet[swing]
+                    t.feet[swing] = ((1 - sf) * foot_start[0] + sf * foot_end[0],
+                                     (1 - sf) * foot_start[1] + sf * foot_end[1])
+                    other = "right" if swing == "left" else "left"
+                    t.feet[other] = start.feet[other]
+                self._set_targets(tasks, hand_rot, t, swing, lift, shift)
+                frames.append(self._solve(cfg, tasks, limits))
+
+        # settle on the initial pose
+        self._set_targets(tasks, hand_rot, cur, None, 0.0, 0.0)
+        for _ in range(5):
+            frames.append(self._solve(cfg, tasks, limits))
+        while len(frames) / FPS < duration_s:
+            kind = rng.choice(list(SEGMENT_WEIGHTS), p=list(SEGMENT_WEIGHTS.values()))
+            if kind == "reach":
+                nxt = self._sample_reach(rng, cur)
+                move(cur, nxt, float(rng.uniform(1.0, 2.5)))
+                hold = cur = nxt
+                move(hold, hold, float(rng.uniform(0.2, 1.2)))
+            else:
+                for side, nxt in self._sample_steps(rng, cur, turn=(kind == "turn")):
+                    nxt.hands_h = cur.hands_h.copy()
+                    nxt.pelvis_z = max(cur.pelvis_z, 0.70)
+                    nxt.pelvis_pitch = 0.0
+                    move(cur, nxt, float(rng.uniform(0.8, 1.2)), swing=side)
+                    cur = nxt
+        q = np.array(frames)
+        q[:, 7:] = np.clip(q[:, 7:], self.joint_range[:, 0], self.joint_range[:, 1])
+        q[:, 3:7] = math_np.normalize(q[:, 3:7])
+        return self.kin.clip_from_root_and_joints(FPS, q[:, :3], q[:, 3:7], q[:, 7:],
+                                                  name=name or f"procedural_{seed:04d}")
+
+
+def _blend(a: _Targets, b: _Targets, s: float) -> _Targets:
+    return _Targets(
+        pelvis_xy=(1 - s) * a.pelvis_xy + s * b.pelvis_xy,
+        pelvis_z=(1 - s) * a.pelvis_z + s * b.pelvis_z,
+        pelvis_yaw=(1 - s) * a.pelvis_yaw + s * b.pelvis_yaw,
+        pelvis_pitch=(1 - s) * a.pelvis_pitch + s * b.pelvis_pitch,
+        hands_h=(1 - s) * a.hands_h + s * b.hands_h,
+        feet={k: ((1 - s) * a.feet[k][0] + s * b.feet[k][0], (1 - s) * a.feet[k][1] + s * b.feet[k][1])
+              for k in a.feet},
+    )

@@ -1,0 +1,50 @@
+"""Procedural IK motions: deterministic by seed, inside joint limits, feet planted, smooth."""
+
+import numpy as np
+import pytest
+
+from ceer_envs.motion import G1Kinematics
+from ceer_envs.motion.procedural import ProceduralGenerator, min_jerk
+from ceer_envs.motion.quality import clip_quality
+
+
+@pytest.fixture(scope="module")
+def gen():
+    return ProceduralGenerator(G1Kinematics.shared())
+
+
+@pytest.fixture(scope="module")
+def clip(gen):
+    return gen.generate(12.0, seed=7)
+
+
+def test_min_jerk_profile():
+    s = np.array([0.0, 0.5, 1.0, 1.5])
+    np.testing.assert_allclose(min_jerk(s), [0.0, 0.5, 1.0, 1.0])
+    # zero velocity at both ends: derivative 30 s^2 (1 - s)^2
+    eps = 1e-6
+    assert (min_jerk(np.array([eps])) - min_jerk(np.array([0.0])))[0] / eps < 1e-9
+
+
+def test_deterministic_by_seed(gen, clip):
+    again = gen.generate(12.0, seed=7)
+    np.testing.assert_array_equal(again.joint_pos, clip.joint_pos)
+    np.testing.assert_array_equal(again.body_pos_w, clip.body_pos_w)
+    other = gen.generate(12.0, seed=8)
+    assert other.num_frames != clip.num_frames or not np.array_equal(other.joint_pos, clip.joint_pos)
+
+
+def test_inside_joint_limits_and_valid(gen, clip):
+    rng = gen.model.jnt_range[1:]
+    assert (clip.joint_pos >= rng[:, 0]).all() and (clip.joint_pos <= rng[:, 1]).all()
+    clip.validate()
+    assert clip.duration_s >= 12.0 and clip.fps == 50.0
+
+
+def test_feet_planted_and_smooth(clip):
+    q, voxels = clip_quality(clip)
+    assert q.joint_limit_violations == 0
+    assert q.foot_skating_cm_s < 1.0  # stance feet do not slide
+    assert q.ground_penetration_cm < 0.5
+    assert np.abs(clip.joint_vel).max() < 15.0  # no IK chatter
+    assert len(voxels) > 10
