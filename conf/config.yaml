@@ -1,10 +1,11 @@
 # ceer-train: the default is what `make train` runs.
+# The stage comes last: it selects its own env, reward and algo options (and may set any key).
 defaults:
-  - stage: stand
   - env: g1_stand
   - reward: stand
   - algo: ppo
   - _self_
+  - stage: stand
 
 seed: 0
 max_iterations: 300

@@ -31,6 +31,25 @@ class IntervalEvent:
     params: Mapping[str, Any] = field(default_factory=dict)
 
 
+class Component:
+    """Per-world state that a task adds to the env (motion references, external forces ...).
+
+    Hooks, called for every world at once: ``reset(env, ids)`` after the state of
+    worlds ``ids`` was reset; ``pre_physics(env)`` after the actions became targets and
+    before the substeps; ``post_physics(env)`` after the substeps, before terminations,
+    rewards and observations. Terms reach a component as ``env.components[name]``.
+    """
+
+    def reset(self, env, ids) -> None:  # noqa: B027 (hooks are optional)
+        pass
+
+    def pre_physics(self, env) -> None:  # noqa: B027
+        pass
+
+    def post_physics(self, env) -> None:  # noqa: B027
+        pass
+
+
 @dataclass(frozen=True)
 class EnvCfg:
     observations: Mapping[str, Mapping[str, ObsTerm]]
@@ -40,6 +59,8 @@ class EnvCfg:
     reset: Term
     """Event that samples the initial state of the worlds being reset: func(env, ids, **params)."""
     events: Mapping[str, IntervalEvent] = field(default_factory=dict)
+    components: Mapping[str, Callable[..., Component]] = field(default_factory=dict)
+    """Factories ``f(env) -> Component``, built in order when the env is built."""
     robot: G1Options = field(default_factory=G1Options)
     action: ActionCfg = field(default_factory=ActionCfg)
     decimation: int = 4

@@ -9,9 +9,11 @@ import gymnasium as gym
 
 from ceer_envs.env_cfg import EnvCfg
 from ceer_envs.tasks.stand import make_stand_cfg
+from ceer_envs.tasks.track import make_track_cfg
 
 TASKS: dict[str, Callable[..., EnvCfg]] = {
     "CEER/G1Stand-v0": make_stand_cfg,
+    "CEER/G1Track-v0": make_track_cfg,
 }
 """Every registered task id and the factory of its config."""
 

@@ -85,6 +85,7 @@ class CeerVectorEnv(VectorEnv):
         """Worlds reset because their physics diverged, since construction."""
         self._event_timers = {k: np.zeros(n) for k in self.cfg.events}
 
+        self.components = {name: make(self) for name, make in self.cfg.components.items()}
         self.rewards = RewardManager(self.cfg.rewards, n, self.step_dt)
         self.terminations = TerminationManager(self.cfg.terminations, n)
         self._reset_worlds(np.arange(n))
@@ -128,12 +129,16 @@ class CeerVectorEnv(VectorEnv):
         self.prev_action[:] = self.action
         np.clip(actions, -self.cfg.action.clip, self.cfg.action.clip, out=self.action)
         self.action[~np.isfinite(self.action)] = 0.0
-        self.sim.ctrl[:] = self.default_joint_pos + self.action_scale * self.action
+        self.sim.ctrl[:] = self.joint_pos_target(self.action)
         self._run_interval_events()
+        for comp in self.components.values():
+            comp.pre_physics(self)
 
         self.unstable[:] = self.sim.step()
         self.episode_length += 1
         self.push_vel_w *= self.cfg.push_decay
+        for comp in self.components.values():
+            comp.post_physics(self)
 
         terminated, truncated = self.terminations.compute(self)
         self.terminated[:] = terminated | self.unstable
@@ -163,6 +168,10 @@ class CeerVectorEnv(VectorEnv):
         self._compute_obs(done_ids)
         return info
 
+    def joint_pos_target(self, action: np.ndarray) -> np.ndarray:
+        """Joint position targets (rad) of policy actions. Shape: (num_envs, num_actions)"""
+        return self.default_joint_pos + self.action_scale * action
+
     def observations(self) -> dict[str, np.ndarray]:
         """The live observation buffers (no copy)."""
         return {g: grp.buffer for g, grp in self.obs_groups.items()}
@@ -187,6 +196,8 @@ class CeerVectorEnv(VectorEnv):
         self.push_vel_w[ids] = 0.0
         for name, ev in self.cfg.events.items():
             self._event_timers[name][ids] = self.rng.uniform(*ev.interval_range_s, len(ids))
+        for comp in self.components.values():
+            comp.reset(self, ids)
 
     def _run_interval_events(self) -> None:
         for name, ev in self.cfg.events.items():

@@ -1,2 +1,10 @@
-name: stand
-task: CEER/G1Stand-v0
+# @package _global_
+# Stage "stand": CEER/G1Stand-v0 (the foundation task)
+defaults:
+  - override /env: g1_stand
+  - override /reward: stand
+  - override /algo: ppo
+
+stage:
+  name: stand
+  task: CEER/G1Stand-v0

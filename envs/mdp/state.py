@@ -43,3 +43,29 @@ def joint_pos(env: CeerVectorEnv) -> np.ndarray:
 
 def joint_vel(env: CeerVectorEnv) -> np.ndarray:
     return env.sim.qvel[:, 6:]
+
+
+def body_pos_w(env: CeerVectorEnv) -> np.ndarray:
+    """Body origins in the world frame, world body excluded (index 0 = pelvis). Shape: (N, B, 3)"""
+    return env.sim.xpos[:, 1:]
+
+
+def body_quat_w(env: CeerVectorEnv) -> np.ndarray:
+    return env.sim.xquat[:, 1:]
+
+
+def body_ang_vel_w(env: CeerVectorEnv) -> np.ndarray:
+    """Angular velocity of each body in the world frame (rad/s). Shape: (N, B, 3)"""
+    return env.sim.cvel[:, 1:, 0:3]
+
+
+def body_lin_vel_w(env: CeerVectorEnv) -> np.ndarray:
+    """Linear velocity of each body origin in the world frame (m/s). Shape: (N, B, 3)
+
+    MuJoCo's ``cvel`` is the spatial velocity at the subtree centre of mass of the
+    body's kinematic-tree root: v(p) = v_c + w x (p - c).
+    """
+    root = env.model.body_rootid[1:]
+    c = env.sim.subtree_com[:, root]
+    w = env.sim.cvel[:, 1:, 0:3]
+    return env.sim.cvel[:, 1:, 3:6] + math_np.cross(w, env.sim.xpos[:, 1:] - c)

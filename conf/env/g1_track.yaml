@@ -1,0 +1,13 @@
+num_envs: 256
+sim_threads: 0      # 0: all cores
+obs_noise: true
+task_kwargs:
+  motions: null     # null: the clips of motion_data/manifest.yaml with split `split`
+  split: train
+  forces: true      # spring forces at the hands and torso (the no_force ablation sets false)
+  randomize: true   # domain randomisation
+  push_speed_m_s: 0.5
+  push_interval_s: [4.0, 8.0]
+  joint_pos_history: 3
+  action_history: 2
+  episode_length_s: 10.0

@@ -1,0 +1,116 @@
+"""The motion reference of every world: which clip, at what time, and its targets.
+
+Each episode starts at a (clip, time) drawn from the library's failure-weighted bins
+(reference-state initialisation) and plays the clip forward at the policy rate. The
+reference is *anchored* to the robot as in BeyondMimic: body targets keep the
+reference's height and shape but are moved so that the reference pelvis (the anchor)
+sits at the robot pelvis's x, y and heading. The per-step results are attributes:
+
+* ``frame``: the raw reference (:class:`~ceer_envs.motion.library.MotionFrame`);
+* ``body_pos_target_w`` (N, B, 3), ``body_quat_target_w`` (N, B, 4),
+  ``body_lin_vel_target_w``, ``body_ang_vel_target_w``: the anchored body targets.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ceer_envs import math_np
+from ceer_envs.env_cfg import Component
+from ceer_envs.motion.library import MotionLibrary
+from ceer_envs.motion.manifest import clip_paths, read_manifest
+from ceer_envs.motion.sources import library_dir
+
+if TYPE_CHECKING:
+    from ceer_envs.vector_env import CeerVectorEnv
+
+DEFAULT_MANIFEST = Path(__file__).resolve().parents[2] / "motion_data" / "manifest.yaml"
+
+
+def load_library(motions: list[str] | None, split: str | None, manifest: str | None,
+                 bin_s: float) -> MotionLibrary:
+    """``motions``: explicit files/folders; else the manifest's clips of ``split`` in the library cache."""
+    if motions:
+        return MotionLibrary.from_paths([Path(m).expanduser() for m in motions], bin_s=bin_s)
+    path = Path(manifest) if manifest else DEFAULT_MANIFEST
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no motion manifest; pass motions=[...] or run `ceer-motions manifest`")
+    files = clip_paths(read_manifest(path), split=split)
+    missing = [f for f in files if not f.exists()]
+    if missing:
+        raise FileNotFoundError(f"{len(missing)} clips of {path} are not in {library_dir()} (first: {missing[0]}); "
+                                "run `ceer-motions fetch` and `ceer-motions generate --minutes 30`")
+    return MotionLibrary.from_paths(files, bin_s=bin_s)
+
+
+class MotionReference(Component):
+    def __init__(self, env: CeerVectorEnv, motions: list[str] | None = None, split: str | None = "train",
+                 manifest: str | None = None, bin_s: float = 1.0) -> None:
+        self.library = load_library(motions, split, manifest, bin_s)
+        lib_bodies = self.library.body_names
+        model_bodies = tuple(env.model.body(i).name for i in range(1, env.model.nbody))
+        if lib_bodies != model_bodies:
+            raise ValueError(f"motion bodies {lib_bodies[:3]}... differ from the model's {model_bodies[:3]}...")
+        n = env.num_envs
+        self.clip_ids = np.zeros(n, dtype=np.int64)
+        self.times_s = np.zeros(n)
+        self.start_times_s = np.zeros(n)
+        self.frame = self.library.frame(self.clip_ids, self.times_s)
+        self._align(env)
+
+    # -- sampling and state
+    def sample(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
+        clips, times = self.library.sample(len(ids), env.rng)
+        self.clip_ids[ids] = clips
+        self.times_s[ids] = times
+        self.start_times_s[ids] = times
+
+    def reference_state(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Robot qpos (n, 36) and qvel (n, 35) of the raw reference of worlds ``ids``."""
+        fr = self.library.frame(self.clip_ids[ids], self.times_s[ids])
+        qpos = np.concatenate((fr.body_pos_w[:, 0], fr.body_quat_w[:, 0], fr.joint_pos), axis=1)
+        ang_b = math_np.quat_rotate_inverse(fr.body_quat_w[:, 0], fr.body_ang_vel_w[:, 0])
+        qvel = np.concatenate((fr.body_lin_vel_w[:, 0], ang_b, fr.joint_vel), axis=1)
+        return qpos, qvel
+
+    def reset(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
+        self._refresh(env)
+
+    def post_physics(self, env: CeerVectorEnv) -> None:
+        self.times_s += env.step_dt
+        self._refresh(env)
+
+    def ended(self) -> np.ndarray:
+        return self.library.ended(self.clip_ids, self.times_s)
+
+    # -- targets
+    def _refresh(self, env: CeerVectorEnv) -> None:
+        self.frame = self.library.frame(self.clip_ids, self.times_s)
+        self._align(env)
+
+    def _align(self, env: CeerVectorEnv) -> None:
+        fr = self.frame
+        robot_pos = env.sim.qpos[:, 0:3]
+        robot_yaw = math_np.yaw_from_quat(env.sim.qpos[:, 3:7])
+        ref_anchor = fr.body_pos_w[:, 0]
+        dyaw = math_np.quat_from_yaw(robot_yaw - math_np.yaw_from_quat(fr.body_quat_w[:, 0]))  # (N, 4)
+        rel = fr.body_pos_w - ref_anchor[:, None, :]
+        b = rel.shape[1]
+        dq = np.repeat(dyaw[:, None, :], b, axis=1)
+        pos = math_np.quat_rotate(dq, rel)
+        pos[..., 0:2] += robot_pos[:, None, 0:2]
+        pos[..., 2] += ref_anchor[:, None, 2]
+        self.body_pos_target_w = pos
+        self.body_quat_target_w = math_np.quat_mul(dq, fr.body_quat_w)
+        self.body_lin_vel_target_w = math_np.quat_rotate(dq, fr.body_lin_vel_w)
+        self.body_ang_vel_target_w = math_np.quat_rotate(dq, fr.body_ang_vel_w)
+        self.yaw_offset_quat = dyaw
+        """Rotation from the raw reference's heading to the robot's. Shape: (N, 4)"""
+
+
+def make_motion_reference(**params):
+    """Component factory for EnvCfg.components: ``f(env)``."""
+    return lambda env: MotionReference(env, **params)

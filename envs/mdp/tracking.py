@@ -1,0 +1,235 @@
+"""Terms of the motion-tracking (teacher) task: observations, rewards, terminations.
+
+They read the ``motion`` component (anchored reference targets) and the ``forces``
+component (external forces and impedance targets). Frames: ``_w`` world, ``_h`` the
+robot's heading frame (yaw of the pelvis only, origin at the pelvis).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ceer_envs import math_np
+from ceer_envs.command import ee_root_command
+from ceer_envs.mdp import state
+
+if TYPE_CHECKING:
+    from ceer_envs.vector_env import CeerVectorEnv
+
+TRACKED_BODIES = (
+    "pelvis", "left_hip_roll_link", "left_knee_link", "left_ankle_roll_link",
+    "right_hip_roll_link", "right_knee_link", "right_ankle_roll_link", "torso_link",
+    "left_shoulder_roll_link", "left_elbow_link", "left_wrist_yaw_link",
+    "right_shoulder_roll_link", "right_elbow_link", "right_wrist_yaw_link",
+)
+FEET_BODIES = ("left_ankle_roll_link", "right_ankle_roll_link")
+
+
+def _ids(env: CeerVectorEnv, names: tuple[str, ...]) -> np.ndarray:
+    """Indices into the (N, B, ...) body arrays (world excluded)."""
+    return np.array([env.model.body(n).id - 1 for n in names])
+
+
+def _heading(env: CeerVectorEnv) -> np.ndarray:
+    return math_np.quat_from_yaw(math_np.yaw_from_quat(state.root_quat_w(env)))
+
+
+def _to_heading(env: CeerVectorEnv, v_w: np.ndarray) -> np.ndarray:
+    """World vectors (N, ..., 3) in the robot's heading frame."""
+    h = _heading(env)
+    h = h.reshape(h.shape[0], *([1] * (v_w.ndim - 2)), 4)
+    return math_np.quat_rotate_inverse(np.broadcast_to(h, v_w.shape[:-1] + (4,)), v_w)
+
+
+# --------------------------------------------------------------------- observations
+def ref_joint_pos(env: CeerVectorEnv) -> np.ndarray:
+    """Reference joint positions relative to the default pose (rad). Shape: (N, 29)"""
+    return env.components["motion"].frame.joint_pos - env.default_joint_pos
+
+
+def ref_joint_vel(env: CeerVectorEnv) -> np.ndarray:
+    return env.components["motion"].frame.joint_vel
+
+
+def anchor_pos_error_h(env: CeerVectorEnv) -> np.ndarray:
+    """Reference pelvis minus robot pelvis, heading frame (m). Shape: (N, 3)"""
+    m = env.components["motion"]
+    return _to_heading(env, m.body_pos_target_w[:, 0] - state.root_pos_w(env))
+
+
+def anchor_rot_error(env: CeerVectorEnv) -> np.ndarray:
+    """Rotation vector of robot pelvis^-1 * reference pelvis (rad). Shape: (N, 3)"""
+    m = env.components["motion"]
+    return math_np.quat_to_rotvec(math_np.quat_mul(math_np.quat_conj(state.root_quat_w(env)),
+                                                   m.body_quat_target_w[:, 0]))
+
+
+def external_force_h(env: CeerVectorEnv) -> np.ndarray:
+    """f_ext at (left hand, right hand, torso), heading frame (N). Shape: (N, 9)"""
+    return _to_heading(env, env.components["forces"].force_w).reshape(env.num_envs, -1)
+
+
+def impedance_pos_h(env: CeerVectorEnv) -> np.ndarray:
+    """x_imp of the three points relative to the pelvis, heading frame (m). Shape: (N, 9)"""
+    f = env.components["forces"]
+    return _to_heading(env, f.x_imp_w - state.root_pos_w(env)[:, None]).reshape(env.num_envs, -1)
+
+
+def impedance_vel_h(env: CeerVectorEnv) -> np.ndarray:
+    f = env.components["forces"]
+    return _to_heading(env, f.v_imp_w).reshape(env.num_envs, -1)
+
+
+def ee_pos_error_h(env: CeerVectorEnv) -> np.ndarray:
+    """x_imp minus the robot's point, heading frame (m). Shape: (N, 9)"""
+    f = env.components["forces"]
+    return _to_heading(env, f.x_imp_w - f.point_pos_w(env)).reshape(env.num_envs, -1)
+
+
+def command_ee(env: CeerVectorEnv) -> np.ndarray:
+    """The 16-D EE-root command of the anchored reference, seen from the simulated robot.
+
+    Hand orientations are the wrist-yaw bodies' (the EE sites carry no rotation of their own).
+    """
+    m, f = env.components["motion"], env.components["forces"]
+    hand_quat = np.stack([m.body_quat_target_w[:, b] for b in f.body_ids[:2] - 1], axis=1)
+    return ee_root_command(m.body_pos_target_w[:, 0], m.body_quat_target_w[:, 0], f.x_ref_w[:, :2], hand_quat,
+                           state.root_pos_w(env), state.root_quat_w(env))
+
+
+# -------------------------------------------------------------------------- rewards
+def ee_impedance_exp(env: CeerVectorEnv, sigma_m: float = 0.1) -> np.ndarray:
+    """Mean over both hands of exp(-|x_ee - x_imp|^2 / sigma^2)."""
+    f = env.components["forces"]
+    err = np.sum((f.point_pos_w(env)[:, :2] - f.x_imp_w[:, :2]) ** 2, axis=-1)
+    return np.mean(np.exp(-err / sigma_m**2), axis=1)
+
+
+def force_excess(env: CeerVectorEnv, safe_n: float = 20.0) -> np.ndarray:
+    """Spring force beyond a safety threshold, summed over points (N): the robot resisted."""
+    f = env.components["forces"]
+    return np.sum(np.maximum(0.0, np.linalg.norm(f.spring_w, axis=-1) - safe_n), axis=1)
+
+
+def body_pos_exp(env: CeerVectorEnv, sigma_m: float = 0.3, bodies: tuple[str, ...] = TRACKED_BODIES) -> np.ndarray:
+    m, b = env.components["motion"], _ids(env, bodies)
+    err = np.sum((state.body_pos_w(env)[:, b] - m.body_pos_target_w[:, b]) ** 2, axis=-1)
+    return np.exp(-err.mean(axis=1) / sigma_m**2)
+
+
+def body_rot_exp(env: CeerVectorEnv, sigma_rad: float = 0.4, bodies: tuple[str, ...] = TRACKED_BODIES) -> np.ndarray:
+    m, b = env.components["motion"], _ids(env, bodies)
+    rel = math_np.quat_mul(math_np.quat_conj(state.body_quat_w(env)[:, b]), m.body_quat_target_w[:, b])
+    ang = np.linalg.norm(math_np.quat_to_rotvec(rel), axis=-1)
+    return np.exp(-(ang**2).mean(axis=1) / sigma_rad**2)
+
+
+def body_lin_vel_exp(env: CeerVectorEnv, sigma: float = 1.0, bodies: tuple[str, ...] = TRACKED_BODIES) -> np.ndarray:
+    m, b = env.components["motion"], _ids(env, bodies)
+    err = np.sum((state.body_lin_vel_w(env)[:, b] - m.body_lin_vel_target_w[:, b]) ** 2, axis=-1)
+    return np.exp(-err.mean(axis=1) / sigma**2)
+
+
+def body_ang_vel_exp(env: CeerVectorEnv, sigma: float = 3.14, bodies: tuple[str, ...] = TRACKED_BODIES) -> np.ndarray:
+    m, b = env.components["motion"], _ids(env, bodies)
+    err = np.sum((state.body_ang_vel_w(env)[:, b] - m.body_ang_vel_target_w[:, b]) ** 2, axis=-1)
+    return np.exp(-err.mean(axis=1) / sigma**2)
+
+
+def anchor_pos_exp(env: CeerVectorEnv, sigma_m: float = 0.3) -> np.ndarray:
+    return np.exp(-np.sum(anchor_pos_error_h(env) ** 2, axis=1) / sigma_m**2)
+
+
+def anchor_rot_exp(env: CeerVectorEnv, sigma_rad: float = 0.4) -> np.ndarray:
+    return np.exp(-np.sum(anchor_rot_error(env) ** 2, axis=1) / sigma_rad**2)
+
+
+def joint_pos_exp(env: CeerVectorEnv, sigma_rad: float = 0.5) -> np.ndarray:
+    err = state.joint_pos(env) - env.components["motion"].frame.joint_pos
+    return np.exp(-np.sum(err**2, axis=1) / sigma_rad**2)
+
+
+def foot_contact_force_z(env: CeerVectorEnv) -> np.ndarray:
+    """Vertical contact force on each foot (N), from cfrc_ext. Shape: (N, 2)"""
+    b = _ids(env, FEET_BODIES) + 1
+    return env.sim.cfrc_ext[:, b, 5]
+
+
+def foot_slip_l2(env: CeerVectorEnv, contact_n: float = 5.0) -> np.ndarray:
+    """Squared horizontal speed of feet in contact (m^2/s^2), summed over feet."""
+    b = _ids(env, FEET_BODIES)
+    v = state.body_lin_vel_w(env)[:, b, 0:2]
+    contact = foot_contact_force_z(env) > contact_n
+    return np.sum(np.sum(v**2, axis=-1) * contact, axis=1)
+
+
+def foot_contact_match(env: CeerVectorEnv, contact_n: float = 5.0, ref_height_m: float = 0.1) -> np.ndarray:
+    """Fraction of feet whose contact (force) matches the reference's (foot body below ref_height_m)."""
+    m, b = env.components["motion"], _ids(env, FEET_BODIES)
+    ref_contact = m.body_pos_target_w[:, b, 2] < ref_height_m
+    contact = foot_contact_force_z(env) > contact_n
+    return np.mean(ref_contact == contact, axis=1)
+
+
+UNDESIRED_CONTACT_BODIES = (
+    "pelvis", "left_hip_pitch_link", "left_hip_roll_link", "left_hip_yaw_link", "left_knee_link",
+    "right_hip_pitch_link", "right_hip_roll_link", "right_hip_yaw_link", "right_knee_link",
+    "torso_link", "left_shoulder_yaw_link", "left_elbow_link", "right_shoulder_yaw_link", "right_elbow_link",
+)
+
+
+def undesired_contacts(env: CeerVectorEnv, threshold_n: float = 1.0,
+                       bodies: tuple[str, ...] = UNDESIRED_CONTACT_BODIES) -> np.ndarray:
+    """Number of ``bodies`` whose external (contact) force exceeds ``threshold_n``."""
+    f = np.linalg.norm(env.sim.cfrc_ext[:, _ids(env, bodies) + 1, 3:6], axis=-1)
+    return np.sum(f > threshold_n, axis=1).astype(float)
+
+
+# --------------------------------------------------------------------- terminations
+def anchor_height_deviation(env: CeerVectorEnv, max_m: float = 0.25) -> np.ndarray:
+    m = env.components["motion"]
+    return np.abs(state.root_pos_w(env)[:, 2] - m.body_pos_target_w[:, 0, 2]) > max_m
+
+
+def anchor_orientation_deviation(env: CeerVectorEnv, max_gz: float = 0.8) -> np.ndarray:
+    """|g_z(robot) - g_z(reference)| of the pelvis-frame gravity exceeds max_gz."""
+    m = env.components["motion"]
+    g_robot = math_np.projected_gravity(state.root_quat_w(env))[:, 2]
+    g_ref = math_np.projected_gravity(m.body_quat_target_w[:, 0])[:, 2]
+    return np.abs(g_robot - g_ref) > max_gz
+
+
+def foot_height_deviation(env: CeerVectorEnv, max_m: float = 0.25) -> np.ndarray:
+    m, b = env.components["motion"], _ids(env, FEET_BODIES)
+    return np.any(np.abs(state.body_pos_w(env)[:, b, 2] - m.body_pos_target_w[:, b, 2]) > max_m, axis=1)
+
+
+def ee_deviation(env: CeerVectorEnv, max_m: float = 0.4) -> np.ndarray:
+    """A hand is farther than max_m from its impedance target."""
+    f = env.components["forces"]
+    return np.any(np.linalg.norm(f.point_pos_w(env)[:, :2] - f.x_imp_w[:, :2], axis=-1) > max_m, axis=1)
+
+
+def motion_ended(env: CeerVectorEnv) -> np.ndarray:
+    return env.components["motion"].ended()
+
+
+# ---------------------------------------------------------------------------- reset
+def reset_from_motion(env: CeerVectorEnv, ids: np.ndarray, joint_pos_noise_rad: float = 0.05,
+                      root_pos_noise_m: float = 0.02, root_yaw_noise_rad: float = 0.1,
+                      vel_noise: float = 0.1) -> None:
+    """Reference-state initialisation: sample (clip, time), start there with noise."""
+    m = env.components["motion"]
+    m.sample(env, ids)
+    qpos, qvel = m.reference_state(ids)
+    n, rng = len(ids), env.rng
+    qpos[:, 0:2] += rng.uniform(-root_pos_noise_m, root_pos_noise_m, (n, 2))
+    qpos[:, 2] += rng.uniform(0.0, root_pos_noise_m, n)  # never below the reference: no penetration
+    qpos[:, 3:7] = math_np.quat_mul(math_np.quat_from_yaw(rng.uniform(-root_yaw_noise_rad, root_yaw_noise_rad, n)),
+                                    qpos[:, 3:7])
+    qpos[:, 7:] = np.clip(qpos[:, 7:] + rng.uniform(-joint_pos_noise_rad, joint_pos_noise_rad, (n, 29)),
+                          env.joint_range[:, 0], env.joint_range[:, 1])
+    qvel += rng.uniform(-vel_noise, vel_noise, qvel.shape)
+    env.sim.set_state(ids, qpos, qvel, qpos[:, 7:])

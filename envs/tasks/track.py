@@ -1,0 +1,104 @@
+"""``CEER/G1Track-v0``: the compliant teacher's task (paper III-A/B).
+
+Track whole-body references from the motion library while spring forces push the
+hands and the torso, yielding to them as the impedance law says.
+"""
+
+from __future__ import annotations
+
+from ceer_envs.env_cfg import EnvCfg, IntervalEvent
+from ceer_envs.mdp import events
+from ceer_envs.mdp import observations as obs
+from ceer_envs.mdp import rewards as rew
+from ceer_envs.mdp import terminations as term
+from ceer_envs.mdp import tracking as trk
+from ceer_envs.mdp.forces import ForceCfg, make_spring_forces
+from ceer_envs.mdp.motion_reference import make_motion_reference
+from ceer_envs.mdp.randomization import RandomizationCfg, make_randomization
+from ceer_envs.terms import ObsTerm, Term, TerminationTerm
+from ceer_robots.g1 import CollisionSet, G1Options
+
+
+def make_track_cfg(
+    motions: list[str] | None = None,
+    split: str | None = "train",
+    manifest: str | None = None,
+    forces: bool = True,
+    randomize: bool = True,
+    push_speed_m_s: float = 0.5,
+    push_interval_s: tuple[float, float] = (4.0, 8.0),
+    joint_pos_history: int = 3,
+    action_history: int = 2,
+    episode_length_s: float = 10.0,
+) -> EnvCfg:
+    """The tracking task. ``motions``: clip files/folders (default: the manifest's ``split``)."""
+    proprio = {
+        "projected_gravity": ObsTerm(obs.projected_gravity, noise_std=0.05),
+        "root_ang_vel_b": ObsTerm(obs.root_ang_vel_b, noise_std=0.2, scale=0.25),
+        "joint_pos_rel": ObsTerm(obs.joint_pos_rel, noise_std=0.01, history=joint_pos_history),
+        "last_action": ObsTerm(obs.last_action, history=action_history),
+    }
+    ref_joints = {
+        "ref_joint_pos": ObsTerm(trk.ref_joint_pos),
+        "ref_joint_vel": ObsTerm(trk.ref_joint_vel, scale=0.05),
+    }
+    privileged = {
+        "external_force": ObsTerm(trk.external_force_h, scale=1.0 / 30.0),
+        "impedance_pos": ObsTerm(trk.impedance_pos_h),
+        "impedance_vel": ObsTerm(trk.impedance_vel_h, scale=0.5),
+        "ee_pos_error": ObsTerm(trk.ee_pos_error_h),
+        "anchor_pos_error": ObsTerm(trk.anchor_pos_error_h),
+        "anchor_rot_error": ObsTerm(trk.anchor_rot_error),
+        "root_lin_vel_b": ObsTerm(obs.root_lin_vel_b),
+        "root_height": ObsTerm(obs.root_height),
+        "joint_vel": ObsTerm(obs.joint_vel, scale=0.05),
+        "actuator_target": ObsTerm(obs.actuator_target),
+        "actuator_torque": ObsTerm(obs.actuator_torque, scale=0.02),
+    }
+    command = {"command_ee": ObsTerm(trk.command_ee)}
+    rewards = {
+        "ee_impedance": Term(trk.ee_impedance_exp, weight=1.0, params={"sigma_m": 0.1}),
+        "force_excess": Term(trk.force_excess, weight=-0.05, params={"safe_n": 20.0}),
+        "body_pos": Term(trk.body_pos_exp, weight=1.0, params={"sigma_m": 0.3}),
+        "body_rot": Term(trk.body_rot_exp, weight=1.0, params={"sigma_rad": 0.4}),
+        "body_lin_vel": Term(trk.body_lin_vel_exp, weight=1.0, params={"sigma": 1.0}),
+        "body_ang_vel": Term(trk.body_ang_vel_exp, weight=1.0, params={"sigma": 3.14}),
+        "anchor_pos": Term(trk.anchor_pos_exp, weight=0.5, params={"sigma_m": 0.3}),
+        "anchor_rot": Term(trk.anchor_rot_exp, weight=0.5, params={"sigma_rad": 0.4}),
+        "joint_pos": Term(trk.joint_pos_exp, weight=0.5, params={"sigma_rad": 0.8}),
+        "foot_contact": Term(trk.foot_contact_match, weight=0.2),
+        "foot_slip": Term(trk.foot_slip_l2, weight=-0.2),
+        "action_rate": Term(rew.action_rate_l2, weight=-0.05),
+        "joint_limit": Term(rew.joint_limit_l1, weight=-5.0),
+        "torque": Term(rew.torque_l2, weight=-1e-5),
+        "undesired_contacts": Term(trk.undesired_contacts, weight=-0.1),
+        "alive": Term(rew.alive, weight=0.5),
+        "termination": Term(rew.terminated, weight=-20.0),
+    }
+    terminations = {
+        "time_out": TerminationTerm(term.time_out, time_out=True),
+        "motion_end": TerminationTerm(trk.motion_ended, time_out=True),
+        "anchor_height": TerminationTerm(trk.anchor_height_deviation, params={"max_m": 0.25}),
+        "anchor_orientation": TerminationTerm(trk.anchor_orientation_deviation, params={"max_gz": 0.8}),
+        "foot_height": TerminationTerm(trk.foot_height_deviation, params={"max_m": 0.25}),
+        "ee_deviation": TerminationTerm(trk.ee_deviation, params={"max_m": 0.4}),
+    }
+    components = {"motion": make_motion_reference(motions=motions, split=split, manifest=manifest)}
+    if randomize:
+        components["randomization"] = make_randomization(RandomizationCfg())
+    components["forces"] = make_spring_forces(ForceCfg(), enabled=forces)
+    evts = {}
+    if push_speed_m_s > 0:
+        evts["push"] = IntervalEvent(events.push_root, push_interval_s, {"max_speed_xy": push_speed_m_s})
+    return EnvCfg(
+        observations={"proprio": proprio, "ref_joints": ref_joints, "privileged": privileged,
+                      "command_ee": command},
+        rewards=rewards,
+        terminations=terminations,
+        reset=Term(trk.reset_from_motion),
+        events=evts,
+        components=components,
+        robot=G1Options(collision=CollisionSet(body_floor=True)),
+        episode_length_s=episode_length_s,
+        obs_noise=randomize,
+    )
