@@ -55,6 +55,11 @@ class MotionReference(Component):
         if lib_bodies != model_bodies:
             raise ValueError(f"motion bodies {lib_bodies[:3]}... differ from the model's {model_bodies[:3]}...")
         n = env.num_envs
+        self.playlist: list[int] | None = None
+        """Evaluation: clips to play from their start, in order (None: failure-weighted sampling)."""
+        self._next_episode = 0
+        self.episode_ids = np.full(n, -1, dtype=np.int64)
+        """Index into the playlist of each world's episode (-1: none, or the playlist ran out)."""
         self.clip_ids = np.zeros(n, dtype=np.int64)
         self.times_s = np.zeros(n)
         self.start_times_s = np.zeros(n)
@@ -62,8 +67,26 @@ class MotionReference(Component):
         self._align(env)
 
     # -- sampling and state
+    def set_playlist(self, clip_ids: list[int]) -> None:
+        """Play ``clip_ids`` from time 0, one episode each, in world order at every reset."""
+        self.playlist = [int(c) for c in clip_ids]
+        self._next_episode = 0
+
     def sample(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
-        clips, times = self.library.sample(len(ids), env.rng)
+        """New (clip, time) for worlds ``ids``; first, feed their finished episodes to the bins."""
+        finished = ids[env.episode_length[ids] > 0]
+        if len(finished) and self.playlist is None:
+            self.library.update_failures(self.clip_ids[finished], self.start_times_s[finished],
+                                         env.terminated[finished])
+        if self.playlist is not None:
+            k = np.arange(self._next_episode, self._next_episode + len(ids))
+            self._next_episode += len(ids)
+            valid = k < len(self.playlist)
+            self.episode_ids[ids] = np.where(valid, k, -1)
+            clips = np.array([self.playlist[i] if v else 0 for i, v in zip(k, valid, strict=True)], dtype=np.int64)
+            times = np.zeros(len(ids))
+        else:
+            clips, times = self.library.sample(len(ids), env.rng)
         self.clip_ids[ids] = clips
         self.times_s[ids] = times
         self.start_times_s[ids] = times

@@ -1,0 +1,96 @@
+"""Spring forces and the impedance target on hand-worked numbers; the teacher env's groups."""
+
+import numpy as np
+import pytest
+
+from ceer_envs import make_vec_env
+from ceer_envs.mdp.forces import clip_norm, impedance_target, smooth_ramp, spring_force
+
+
+def test_spring_force_direction_magnitude():
+    # anchor 0.1 m above the point, k = 200 N/m -> 20 N upwards
+    f = spring_force(np.array([[0.0, 0.0, 1.1]]), np.array([[0.0, 0.0, 1.0]]), np.array([200.0]), np.array([30.0]))
+    np.testing.assert_allclose(f, [[0.0, 0.0, 20.0]], atol=1e-12)
+
+
+def test_spring_force_cap():
+    # 3-4-5: anchor (0.3, 0.4, 0) m away, k = 100 -> |F| = 50 N, capped at 30 N along (0.6, 0.8, 0)
+    f = spring_force(np.zeros((1, 3)), np.array([[-0.3, -0.4, 0.0]]), np.array([100.0]), np.array([30.0]))
+    np.testing.assert_allclose(f, [[18.0, 24.0, 0.0]], atol=1e-12)
+    np.testing.assert_allclose(clip_norm(np.array([[1.0, 0, 0]]), np.array([5.0])), [[1.0, 0, 0]])
+
+
+def test_impedance_target_eq3():
+    # x_imp = x_ref + Kp^-1 f: 20 N along x with Kp = 200 N/m moves the target 0.1 m
+    x = impedance_target(np.array([[0.3, 0.2, 1.0]]), np.array([[20.0, 0.0, -10.0]]), np.array([200.0]))
+    np.testing.assert_allclose(x, [[0.4, 0.2, 0.95]], atol=1e-12)
+
+
+def test_ramp_is_smooth_and_bounded():
+    t = np.linspace(0, 3, 301)
+    r = smooth_ramp(t, 3.0 - t, 0.5)
+    assert r[0] == 0.0 and r[-1] == pytest.approx(0.0) and r[150] == 1.0
+    # no jumps: the cosine ramp's steepest slope is pi / (2 ramp_s) = 3.14 /s, 0.0314 per 10 ms
+    assert np.abs(np.diff(r)).max() == pytest.approx(np.pi / (2 * 0.5) * 0.01, rel=1e-3)
+
+
+@pytest.fixture(scope="module")
+def track_env():
+    env = make_vec_env("CEER/G1Track-v0", num_envs=8, seed=0, nthread=1)
+    env.reset(seed=0)
+    return env
+
+
+def test_track_groups_documented_shapes(track_env):
+    env = track_env
+    shapes = {g: s.shape for g, s in env.single_observation_space.spaces.items()}
+    # proprio: 3 + 3 + 3 x 29 + 2 x 29; ref_joints: 29 positions + 29 velocities; command_ee: 16
+    # privileged: f_ext 9, x_imp 9, xdot_imp 9, EE error 9, anchor pos/rot error 6, root lin vel 3,
+    # root height 1, joint vel 29, actuator target 29, actuator torque 29
+    assert shapes == {"proprio": (151,), "ref_joints": (58,), "privileged": (133,), "command_ee": (16,)}
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        obs, rew, *_ = env.step(rng.normal(0, 0.3, (8, 29)).astype(np.float32))
+        for g, v in obs.items():
+            assert np.isfinite(v).all(), g
+
+
+def test_forces_reach_the_simulation(track_env):
+    env = track_env
+    f = env.components["forces"]
+    f.active[:] = True
+    f.on[:] = True
+    f.phase_t[:] = 1.0  # fully ramped up
+    f.phase_len[:] = 10.0
+    f.k[:] = 200.0
+    f.cap[:] = 30.0
+    f.drift_w[:] = 0.0
+    f.anchor_w[:] = f.point_pos_w(env) + np.array([0.0, 0.0, 0.05])  # 10 N up at every point
+    env.step(np.zeros((8, 29), np.float32))
+    # the force recorded for the privileged observation is what was applied
+    np.testing.assert_allclose(np.linalg.norm(f.force_w, axis=-1)[~env.terminated], 10.0, rtol=0.05)
+    kp = f.kp[None, :, None]
+    np.testing.assert_allclose(f.x_imp_w - f.x_ref_w, f.force_w / kp, atol=1e-12)
+
+
+def test_teacher_reward_override_reaches_env():
+    from hydra import compose, initialize_config_module
+
+    from ceer_rl.config import make_env
+
+    with initialize_config_module(config_module="ceer_conf", version_base=None):
+        cfg = compose(config_name="config", overrides=["stage=teacher", "reward.ee_impedance=2.5",
+                                                       "env.num_envs=2", "env.sim_threads=1"])
+    env = make_env(cfg)
+    assert env.rewards.terms["ee_impedance"].weight == 2.5
+    assert cfg.algo.obs_groups.actor == ["ref_joints", "proprio", "privileged"]
+
+
+def test_failed_episodes_feed_the_adaptive_bins():
+    env = make_vec_env("CEER/G1Track-v0", num_envs=16, seed=0, nthread=1)
+    env.reset(seed=0)
+    lib = env.components["motion"].library
+    assert lib.bin_failure_rate.sum() == 0.0
+    for _ in range(30):  # zero actions: the robots fall, episodes fail
+        env.step(np.zeros((16, 29), np.float32))
+    assert lib.bin_failure_rate.sum() > 0.0
