@@ -1,0 +1,168 @@
+"""``ceer-eval``: evaluate policies on the CEER tasks.
+
+  ceer-eval tracking --policy PATH --motions PATH... [--pushes off|default]
+                     [--episodes N] [--seed S] [--out DIR] [--num-envs N]
+
+``--policy``: a checkpoint file (``model_*.pt``) or a folder holding ``model.pt`` (or
+the latest ``model_<it>.pt``) and the run's ``config.yaml``. ``--motions``: clips or
+folders of clips, any npz in the format (not only the library's). ``--episodes``:
+rollouts in total, spread over the clips in turn, each from the clip's start to its
+end or a fall. Pushes ``default``: the spring forces and pelvis kicks of training;
+``off``: neither. Evaluation has no observation noise and no domain randomisation.
+Prints a markdown table; writes ``DIR/results.json`` atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+
+from ceer_envs import math_np
+from ceer_envs.mdp import state
+from ceer_rl.config import make_env, runner_cfg
+from ceer_rl.metrics import EpisodeTrace, summarize
+from ceer_rl.rsl_adapter import RslVecEnv, latest_checkpoint, load_policy
+
+FAILURE_TERMS_EXCLUDED = ("time_out", "motion_end")
+
+
+def resolve_policy(path: Path) -> tuple[Path, Path]:
+    """(checkpoint, config.yaml) of a policy path; raises FileNotFoundError with what is missing."""
+    path = Path(path)
+    if path.is_dir():
+        ckpt = path / "model.pt" if (path / "model.pt").exists() else latest_checkpoint(path)
+        if ckpt is None:
+            raise FileNotFoundError(f"{path}: no model.pt or model_<it>.pt inside")
+        folder = path
+    else:
+        ckpt, folder = path, path.parent
+    config = folder / "config.yaml"
+    if not ckpt.exists():
+        raise FileNotFoundError(f"{ckpt}: no such checkpoint")
+    if not config.exists():
+        raise FileNotFoundError(f"{config}: the run's resolved config must sit beside the checkpoint")
+    return ckpt, config
+
+
+def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default", episodes: int = 20,
+                      seed: int = 0, num_envs: int = 16) -> dict:
+    ckpt, config_path = resolve_policy(policy)
+    cfg = OmegaConf.load(config_path)
+    if cfg.stage.task != "CEER/G1Track-v0":
+        raise ValueError(f"{config_path}: stage.task is {cfg.stage.task}; `ceer-eval tracking` needs CEER/G1Track-v0")
+    tk = cfg.env.task_kwargs
+    tk.motions = [str(m) for m in motions]
+    tk.split = None
+    tk.randomize = False
+    tk.forces = pushes == "default"
+    tk.push_speed_m_s = tk.push_speed_m_s if pushes == "default" else 0.0
+    tk.episode_length_s = 1e6  # the clip's end ends an episode
+    cfg.env.obs_noise = False
+    n = max(1, min(num_envs, episodes))
+    env = make_env(cfg, num_envs=n, seed=seed)
+    motion, forces = env.components["motion"], env.components["forces"]
+    lib = motion.library
+    motion.set_playlist([i % lib.num_clips for i in range(episodes)])
+    env.reset(seed=seed)
+    act = load_policy(ckpt, env, runner_cfg(cfg))
+    rsl = RslVecEnv(env)
+
+    traces = [EpisodeTrace(clip=lib.names[i % lib.num_clips], dt=env.step_dt) for i in range(episodes)]
+    wrist = np.array([env.model.body(f"{s}_wrist_yaw_link").id for s in ("left", "right")])
+    done_episodes = 0
+    t0 = time.perf_counter()
+    obs = rsl.get_observations()
+    while done_episodes < episodes:
+        with torch.inference_mode():
+            actions = act(obs)
+        live = motion.episode_ids.copy()
+        obs, _, _, _ = rsl.step(actions)
+        finished = env.terminated | env.truncated
+        failed = np.zeros(n, dtype=bool)
+        for name, mask in env.terminations.masks.items():
+            if name not in FAILURE_TERMS_EXCLUDED:
+                failed |= mask
+        failed |= env.unstable
+        for w in range(n):
+            e = live[w]
+            if e < 0:
+                continue
+            tr = traces[e]
+            if finished[w]:
+                tr.fell = bool(failed[w])
+                done_episodes += 1
+                continue
+            hand = forces.point_pos_w(env)[w, :2]
+            tr.ee_pos_w.append(hand.copy())
+            tr.ee_pos_err_m.append(np.linalg.norm(hand - forces.x_imp_w[w, :2], axis=-1))
+            rel = math_np.quat_mul(math_np.quat_conj(env.sim.xquat[w, wrist]), motion.body_quat_target_w[w, wrist - 1])
+            tr.ee_rot_err_rad.append(np.linalg.norm(math_np.quat_to_rotvec(rel), axis=-1))
+            tr.joint_err_rad.append(state.joint_pos(env)[w] - motion.frame.joint_pos[w])
+        if (motion.episode_ids < 0).all() and done_episodes < episodes:
+            break  # cannot happen: every live episode ends by its clip's end
+    wall = time.perf_counter() - t0
+    traces = [t for t in traces if t.ee_pos_err_m]
+    result = summarize(traces)
+    result["per_clip"] = {name: summarize([t for t in traces if t.clip == name])
+                          for name in dict.fromkeys(t.clip for t in traces)}
+    result.update({"policy": str(ckpt), "pushes": pushes, "seed": seed, "wall_s": round(wall, 1),
+                   "motions": [str(m) for m in motions]})
+    return result
+
+
+def markdown_table(result: dict) -> str:
+    cols = ("episodes", "ee_pos_rmse_m", "ee_pos_std_m", "ee_rot_err_rad", "ee_rot_std_rad", "ee_jerk_rms",
+            "joint_rmse_rad", "fall_rate")
+    lines = ["| clip | " + " | ".join(cols) + " |", "|---|" + "---:|" * len(cols)]
+
+    def row(name, r):
+        cells = [f"{r[c]:.4g}" if isinstance(r[c], float) else str(r[c]) for c in cols]
+        return f"| {name} | " + " | ".join(cells) + " |"
+
+    lines += [row(name, r) for name, r in result["per_clip"].items()]
+    lines.append(row("**all**", result))
+    return "\n".join(lines)
+
+
+def write_json_atomic(obj: dict, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(obj, indent=1))
+    os.replace(tmp, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="ceer-eval", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    p = sub.add_parser("tracking", help="whole-body tracking of clips (teacher)")
+    p.add_argument("--policy", type=Path, required=True)
+    p.add_argument("--motions", type=Path, nargs="+", required=True)
+    p.add_argument("--pushes", choices=("off", "default"), default="default")
+    p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--num-envs", type=int, default=16, help="worlds simulated at once")
+    p.add_argument("--out", type=Path, default=Path("eval_out"))
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    try:
+        result = evaluate_tracking(args.policy, args.motions, args.pushes, args.episodes, args.seed, args.num_envs)
+    except (FileNotFoundError, ValueError, KeyError) as exc:
+        print(f"ceer-eval: error: {exc}", file=sys.stderr)
+        return 1
+    print(markdown_table(result))
+    write_json_atomic(result, args.out / "results.json")
+    print(f"\nwrote {args.out / 'results.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,56 @@
+"""Tracking metrics (shared/DESIGN.md "Metrics", paper Table I), from per-episode traces.
+
+Per episode, per frame (50 Hz) and hand: EE position error |x_ee - x_target| (m); EE
+orientation error, the geodesic angle between the hand's and the reference hand's
+orientation (rad); EE jerk, the norm of the third finite difference of the hand
+position, (x[t+3] - 3 x[t+2] + 3 x[t+1] - x[t]) / dt^3 (m/s^3). Aggregates pool every
+frame of every episode: RMSE and std of the position error, mean and std of the
+orientation error, RMS of the jerk. Fall rate: the fraction of episodes that ended by
+a failure termination.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class EpisodeTrace:
+    clip: str
+    dt: float
+    ee_pos_err_m: list = field(default_factory=list)  # per frame: (2,)
+    ee_rot_err_rad: list = field(default_factory=list)  # per frame: (2,)
+    ee_pos_w: list = field(default_factory=list)  # per frame: (2, 3)
+    joint_err_rad: list = field(default_factory=list)  # per frame: (29,)
+    fell: bool = False
+
+    def jerk(self) -> np.ndarray:
+        """Norm of the EE jerk per frame and hand (m/s^3). Shape: (T - 3, 2)"""
+        x = np.asarray(self.ee_pos_w)
+        if len(x) < 4:
+            return np.zeros((0, 2))
+        j = (x[3:] - 3 * x[2:-1] + 3 * x[1:-2] - x[:-3]) / self.dt**3
+        return np.linalg.norm(j, axis=-1)
+
+
+def summarize(traces: list[EpisodeTrace]) -> dict:
+    """Pooled metrics of ``traces`` (see module docstring)."""
+    if not traces:
+        raise ValueError("no episodes to summarize")
+    pos = np.concatenate([np.asarray(t.ee_pos_err_m).reshape(-1) for t in traces])
+    rot = np.concatenate([np.asarray(t.ee_rot_err_rad).reshape(-1) for t in traces])
+    jerk = np.concatenate([t.jerk().reshape(-1) for t in traces])
+    joints = np.concatenate([np.asarray(t.joint_err_rad).reshape(-1) for t in traces])
+    return {
+        "episodes": len(traces),
+        "frames": int(sum(len(t.ee_pos_err_m) for t in traces)),
+        "ee_pos_rmse_m": float(np.sqrt(np.mean(pos**2))),
+        "ee_pos_std_m": float(np.std(pos)),
+        "ee_rot_err_rad": float(np.mean(rot)),
+        "ee_rot_std_rad": float(np.std(rot)),
+        "ee_jerk_rms": float(np.sqrt(np.mean(jerk**2))) if len(jerk) else 0.0,
+        "joint_rmse_rad": float(np.sqrt(np.mean(joints**2))),
+        "fall_rate": float(np.mean([t.fell for t in traces])),
+    }
