@@ -112,7 +112,9 @@ def test_committed_manifest_holds_out_ten_percent_per_source():
     for c in manifest["clips"]:
         by_source.setdefault(c["source"], []).append(c)
         assert c["license"] and c["duration_s"] > 0
-    assert set(by_source) == set(SOURCES) | set(GENERATED)
+    from ceer_envs.motion.human_sources import HUMAN_SOURCES
+
+    assert set(by_source) == set(SOURCES) | set(GENERATED) | set(HUMAN_SOURCES)
     for src, clips in by_source.items():
         n_held = sum(c["split"] == "held_out" for c in clips)
         assert n_held >= math.ceil(0.1 * len(clips)) and n_held < len(clips), src

@@ -17,7 +17,10 @@ def build_manifest(lib: Path | None = None) -> dict:
     """The manifest of every converted clip under ``lib`` (default: the library cache)."""
     lib = lib or library_dir()
     clips = []
+    from ceer_envs.motion.human_sources import HUMAN_SOURCES
+
     origins = {name: (src.wheel.requirement, src.license) for name, src in SOURCES.items()}
+    origins.update({name: (src.archive.requirement, src.license) for name, src in HUMAN_SOURCES.items()})
     origins.update({name: ("ceer", licence) for name, licence in GENERATED.items()})
     for name, (package, licence) in origins.items():
         files = sorted((lib / name).glob("*.npz"))
@@ -25,12 +28,14 @@ def build_manifest(lib: Path | None = None) -> dict:
         for f in files:
             clip = load_motion(f)
             category = clip.extras.get("category")
+            scene = clip.extras.get("scene")
             clips.append({
                 "id": f"{name}/{f.stem}",
                 "source": name,
                 "package": package,
                 "license": licence,
                 "category": str(category) if category is not None else "",
+                "scene": str(scene) if scene is not None else "floor",
                 "duration_s": round(clip.duration_s, 2),
                 "frames": clip.num_frames,
                 "split": "held_out" if f.stem in test else "train",
@@ -60,6 +65,9 @@ def read_manifest(path: Path) -> dict:
     return data
 
 
-def clip_paths(manifest: dict, split: str | None = None, lib: Path | None = None) -> list[Path]:
+def clip_paths(manifest: dict, split: str | None = None, lib: Path | None = None,
+               scene: str | None = "floor") -> list[Path]:
+    """Library files of the manifest's clips of ``split`` and ``scene`` (None: any)."""
     lib = lib or library_dir()
-    return [lib / f"{c['id']}.npz" for c in manifest["clips"] if split is None or c["split"] == split]
+    return [lib / f"{c['id']}.npz" for c in manifest["clips"]
+            if (split is None or c["split"] == split) and (scene is None or c.get("scene", "floor") == scene)]
