@@ -4,6 +4,8 @@ The run folder (``run_dir``) gets the resolved config (``config.yaml``), TensorB
 logs and atomic checkpoints ``model_<it>.pt``. Running the same command again
 resumes from the latest checkpoint (``resume=true``), so a killed run loses at most
 one save interval. ``max_iterations`` is the total, not the number still to run.
+``resume_from=PATH`` starts an empty run folder from a checkpoint file (models,
+optimizer and iteration count), e.g. a committed one on a fresh machine.
 """
 
 from __future__ import annotations
@@ -45,6 +47,11 @@ def train(cfg: DictConfig) -> Path:
 
     start = 0
     ckpt = latest_checkpoint(run_dir) if cfg.resume else None
+    if ckpt is None and cfg.get("resume_from"):
+        # a fresh run folder continuing a committed checkpoint (e.g. checkpoints/teacher/model.pt)
+        ckpt = Path(cfg.resume_from).expanduser()
+        if not ckpt.is_file():
+            raise FileNotFoundError(f"resume_from={cfg.resume_from}: no such checkpoint")
     if ckpt is not None:
         start = resume(runner, ckpt)
         print(f"[ceer-train] resumed from {ckpt} ({start} iterations done)", flush=True)

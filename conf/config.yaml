@@ -13,6 +13,8 @@ run_name: default
 # resume from the latest checkpoint in the run folder (same command after a kill)
 resume: true
 run_dir: runs/${stage.name}/${run_name}
+# a checkpoint file to continue from when run_dir holds none (e.g. checkpoints/teacher/model.pt)
+resume_from: null
 torch_threads: 1   # 1 learner thread: measured faster on 2 cores (BENCHMARKS.md)
 
 hydra:

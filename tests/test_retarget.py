@@ -113,3 +113,37 @@ def test_sdist_extraction(tmp_path, monkeypatch):
                              "pkg-1.0/data/", "pkg-1.0/LICENSE", "a.bvh", sdist=True)
     target = assets.fetch(src, wheel=archive)
     assert sorted(p.name for p in target.iterdir()) == ["LICENSE", "MANIFEST.json", "a.bvh"]
+
+
+def _tiny_body_model(path):
+    # 3 joints in a chain; each joint's rest position is one vertex (J_regressor = identity)
+    v = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.5], [0.0, 0.0, 2.0]])
+    np.savez(path, v_template=v, shapedirs=np.zeros((3, 3, 2)), J_regressor=np.eye(3),
+             kintree_table=np.array([[-1, 0, 1], [0, 1, 2]]))
+    return path
+
+
+def test_amass_forward_kinematics_hand_worked(tmp_path):
+    from ceer_envs.motion.amass import amass_joint_positions, read_body_model
+
+    model = read_body_model(_tiny_body_model(tmp_path / "model.npz"))
+    poses = np.zeros((2, 9))
+    poses[1, 0] = np.pi / 2  # frame 1: root turned 90 deg about x
+    np.savez(tmp_path / "clip.npz", poses=poses, trans=np.array([[0, 0, 0], [1.0, 0, 0]]), betas=np.zeros(2),
+             mocap_framerate=np.array(120.0))
+    pts, fps = amass_joint_positions(tmp_path / "clip.npz", model)
+    assert fps == 120.0
+    np.testing.assert_allclose(pts[0], [[0, 0, 1.0], [0, 0, 1.5], [0, 0, 2.0]], atol=1e-12)
+    # Rx(90) maps +z offsets to -y: joints at (1, -0.5, 1) and (1, -1, 1)
+    np.testing.assert_allclose(pts[1], [[1, 0, 1.0], [1, -0.5, 1.0], [1, -1.0, 1.0]], atol=1e-12)
+
+
+def test_amass_bad_clip_names_key(tmp_path):
+    from ceer_envs.motion.amass import amass_joint_positions, read_body_model
+    from ceer_envs.motion.clip import MotionFormatError
+
+    model = read_body_model(_tiny_body_model(tmp_path / "model.npz"))
+    np.savez(tmp_path / "bad.npz", poses=np.zeros((2, 6)), trans=np.zeros((2, 3)), betas=np.zeros(2),
+             mocap_framerate=np.array(60.0))
+    with pytest.raises(MotionFormatError, match="'poses'.*>= 9"):
+        amass_joint_positions(tmp_path / "bad.npz", model)

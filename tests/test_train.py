@@ -12,8 +12,8 @@ TINY = ["env.num_envs=8", "env.sim_threads=1", "algo.num_steps_per_env=4", "algo
         "algo.actor.hidden_dims=[16]", "algo.critic.hidden_dims=[16]"]
 
 
-def _train(run_dir, iterations):
-    cmd = [sys.executable, "-m", "ceer_rl.train", f"run_dir={run_dir}", f"max_iterations={iterations}", *TINY]
+def _train(run_dir, iterations, *extra):
+    cmd = [sys.executable, "-m", "ceer_rl.train", f"run_dir={run_dir}", f"max_iterations={iterations}", *TINY, *extra]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
 
 
@@ -34,6 +34,11 @@ def test_train_then_resume(tmp_path):
     assert not list(run.glob(".*.tmp"))  # atomic writes leave no temporaries
     done = _train(run, 4)
     assert "nothing to do" in done.stdout
+    # a fresh folder continues from a checkpoint file
+    other = tmp_path / "other"
+    cont = _train(other, 5, f"resume_from={run / 'model_3.pt'}")
+    assert cont.returncode == 0, cont.stderr[-2000:]
+    assert "(4 iterations done)" in cont.stdout and latest_checkpoint(other).name == "model_4.pt"
 
 
 def test_rsl_env_hands_out_fresh_observations():

@@ -2,10 +2,12 @@
 
   ceer-motions fetch                 extract and convert the pinned G1 clips into the cache
   ceer-motions retarget [--force]    retarget the pinned human clips (OMOMO, climbs, LAFAN BVH) to the G1
+  ceer-motions amass CLIP... --body-model model.npz --out DIR   retarget your AMASS (SMPL-H) clips
   ceer-motions generate --minutes M [--seed S]   procedural clips (IK) into the library
   ceer-motions manifest [--out F]    (re)write motion_data/manifest.yaml from the library
   ceer-motions inspect [PATH ...]    quality table (default: every clip of the library)
   ceer-motions commands CLIP --out F.csv   the clip's 16-D EE-root commands as a command file
+  ceer-motions play CLIP [--mp4 OUT.mp4]   the MuJoCo viewer, or an MP4 rendered offscreen
 """
 
 from __future__ import annotations
@@ -55,6 +57,22 @@ def cmd_retarget(args) -> int:
         for r in rows:
             print(f"{name}/{r['sequence']}: {r['duration_s']:.1f} s, scale {r['scale']:.3f}, "
                   f"keypoint error {r['keypoint_error_cm']:.1f} cm")
+    return 0
+
+
+def cmd_amass(args) -> int:
+    from ceer_envs.motion.amass import SMPLH_KINEMATIC, amass_joint_positions, read_body_model
+    from ceer_envs.motion.clip import save_motion
+    from ceer_envs.motion.retarget import Retargeter
+
+    model = read_body_model(args.body_model)
+    rt = Retargeter()
+    for clip_path in args.clips:
+        points, fps = amass_joint_positions(clip_path, model)
+        res = rt.retarget(points, fps, SMPLH_KINEMATIC, name=clip_path.stem)
+        out = save_motion(res.clip, args.out / f"{clip_path.stem}.npz")
+        print(f"{out}: {res.clip.duration_s:.1f} s, scale {res.scale:.3f}, keypoint error "
+              f"{res.keypoint_error_cm:.1f} cm")
     return 0
 
 
@@ -117,6 +135,17 @@ def cmd_commands(args) -> int:
     return 0
 
 
+def cmd_play(args) -> int:
+    from ceer_envs.motion.play import render_mp4, view
+
+    clip = load_motion(args.clip)
+    if args.mp4:
+        print(f"wrote {render_mp4(clip, args.mp4, fps=args.fps, width=args.width, height=args.height)}")
+    else:
+        view(clip)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="ceer-motions", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -128,6 +157,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("sources", nargs="*", help="omomo, climb, lafan_bvh (default: all)")
     p.add_argument("--force", action="store_true")
     p.set_defaults(func=cmd_retarget)
+    p = sub.add_parser("amass", help="retarget AMASS SMPL-H clips with your body model")
+    p.add_argument("clips", nargs="+", type=Path)
+    p.add_argument("--body-model", type=Path, required=True, help="SMPL-H model.npz")
+    p.add_argument("--out", type=Path, required=True)
+    p.set_defaults(func=cmd_amass)
     p = sub.add_parser("generate", help="procedural clips solved by IK")
     p.add_argument("--minutes", type=float, default=30.0)
     p.add_argument("--seed", type=int, default=0)
@@ -145,10 +179,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("clip", type=Path)
     p.add_argument("--out", type=Path, required=True)
     p.set_defaults(func=cmd_commands)
+    p = sub.add_parser("play", help="view a clip, or render it to MP4")
+    p.add_argument("clip", type=Path)
+    p.add_argument("--mp4", type=Path, help="render offscreen to this file instead of opening the viewer")
+    p.add_argument("--fps", type=float, default=25.0)
+    p.add_argument("--width", type=int, default=480)
+    p.add_argument("--height", type=int, default=360)
+    p.set_defaults(func=cmd_play)
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (MotionFormatError, AssetError, FileNotFoundError, ValueError) as exc:
+    except (MotionFormatError, AssetError, FileNotFoundError, ValueError, RuntimeError) as exc:
         print(f"ceer-motions: error: {exc}", file=sys.stderr)
         return 1
 

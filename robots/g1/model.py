@@ -83,6 +83,12 @@ def _add_floor(spec: mujoco.MjSpec, options: G1Options) -> None:
     floor.friction = [options.floor_friction, 0.005, 0.0001]
     if options.visual:
         spec.worldbody.add_light(pos=[0, 0, 3.0], dir=[0, 0, -1], castshadow=False)
+        spec.add_texture(name="floor_grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                         builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.3, 0.35, 0.4], rgb2=[0.4, 0.45, 0.5],
+                         width=256, height=256)
+        spec.add_material(name="floor_grid", textures=["", "floor_grid"], texrepeat=[8, 8], reflectance=0.1)
+        floor.material = "floor_grid"
+        floor.size = [20.0, 20.0, 0.05]
 
 
 def _add_actuators(spec: mujoco.MjSpec) -> None:
