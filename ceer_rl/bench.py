@@ -9,8 +9,9 @@
 (c) gymnasium ``AsyncVectorEnv`` over single-world envs of the same task;
 (d) end-to-end PPO (rsl-rl collection + learning) with the default training config.
 
-Physics steps/s counts every world's substeps. Results go to stdout and into
-BENCHMARKS.md between the ``bench:begin``/``bench:end`` markers.
+Physics steps/s counts every world's substeps. ``--stage`` picks the task and the
+training config (``stand``: CEER/G1Stand-v0; ``teacher``: CEER/G1Track-v0). Results go to
+stdout and into BENCHMARKS.md between the ``bench:<stage>:begin``/``end`` markers.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ import numpy as np
 from ceer_envs import make_vec_env
 from ceer_robots.g1 import compile_g1
 
-TASK = "CEER/G1Stand-v0"
+STAGE_TASKS = {"stand": "CEER/G1Stand-v0", "teacher": "CEER/G1Track-v0"}
 DECIMATION = 4
 FALL_HEIGHT_M = 0.45
 
@@ -38,10 +39,10 @@ def _actions(rng: np.random.Generator, n: int, nu: int) -> np.ndarray:
     return rng.normal(0.0, 1.0, (n, nu)).astype(np.float32)
 
 
-def bench_ceiling(n: int, nthread: int, seconds: float) -> float:
+def bench_ceiling(task: str, n: int, nthread: int, seconds: float) -> float:
     """Raw mj_step physics steps/s over n MjData on nthread Python threads."""
-    env = make_vec_env(TASK, num_envs=1, nthread=1)  # for the action scale only
-    model = compile_g1()
+    env = make_vec_env(task, num_envs=1, nthread=1)  # for the action scale and the model options
+    model = compile_g1(env.cfg.robot)
     key = model.key("stand").id
     datas = [mujoco.MjData(model) for _ in range(n)]
     for d in datas:
@@ -65,17 +66,17 @@ def bench_ceiling(n: int, nthread: int, seconds: float) -> float:
         return _rate(one_step, n * DECIMATION, seconds)
 
 
-def bench_vec_env(n: int, nthread: int, seconds: float) -> float:
-    env = make_vec_env(TASK, num_envs=n, nthread=nthread, seed=0, return_final_obs=False)
+def bench_vec_env(task: str, n: int, nthread: int, seconds: float) -> float:
+    env = make_vec_env(task, num_envs=n, nthread=nthread, seed=0, return_final_obs=False)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     return _rate(lambda: env.step_inplace(_actions(rng, n, env.num_actions)), n * DECIMATION, seconds)
 
 
-def bench_async(n: int, seconds: float) -> float:
+def bench_async(task: str, n: int, seconds: float) -> float:
     import gymnasium as gym
 
-    env = gym.vector.AsyncVectorEnv([lambda: gym.make(TASK, nthread=1) for _ in range(n)], shared_memory=True)
+    env = gym.vector.AsyncVectorEnv([lambda: gym.make(task, nthread=1) for _ in range(n)], shared_memory=True)
     try:
         env.reset(seed=0)
         rng = np.random.default_rng(0)
@@ -84,7 +85,7 @@ def bench_async(n: int, seconds: float) -> float:
         env.close()
 
 
-def bench_ppo(iterations: int, torch_threads: int) -> dict[str, float]:
+def bench_ppo(iterations: int, torch_threads: int, stage: str = "stand") -> dict[str, float]:
     """End-to-end rsl-rl PPO with the default config: steps/s, collection and learning s/iteration."""
     import torch
     from hydra import compose, initialize_config_module
@@ -94,7 +95,7 @@ def bench_ppo(iterations: int, torch_threads: int) -> dict[str, float]:
 
     torch.set_num_threads(torch_threads)
     with initialize_config_module(config_module="ceer_conf", version_base=None):
-        cfg = compose(config_name="config")
+        cfg = compose(config_name="config", overrides=[f"stage={stage}"])
     env = make_env(cfg)
     runner = make_runner(env, runner_cfg(cfg), log_dir=None)
     collect = [0.0]
@@ -128,26 +129,27 @@ def _rate(fn, physics_steps_per_call: int, seconds: float) -> float:
             return calls * physics_steps_per_call / elapsed
 
 
-def run(seconds: float, ppo_iterations: int, async_n: int) -> tuple[list[str], dict]:
+def run(seconds: float, ppo_iterations: int, async_n: int, stage: str = "stand") -> tuple[list[str], dict]:
     cores = os.cpu_count() or 1
+    task = STAGE_TASKS[stage]
     r: dict = {}
     print("[bench] ceiling (raw mj_step loop) ... ", flush=True)
-    r["ceiling_1"] = bench_ceiling(1024, 1, seconds)
-    r["ceiling_all"] = bench_ceiling(1024, cores, seconds)
+    r["ceiling_1"] = bench_ceiling(task, 1024, 1, seconds)
+    r["ceiling_all"] = bench_ceiling(task, 1024, cores, seconds)
     print("[bench] vector env ...", flush=True)
-    r["batch_only_all"] = _batch_only(1024, 0, seconds)
+    r["batch_only_all"] = _batch_only(task, 1024, 0, seconds)
     for n in (64, 256, 1024):
-        r[f"vec_{n}"] = bench_vec_env(n, 0, seconds)
-    r["vec_1024_1t"] = bench_vec_env(1024, 1, seconds)
+        r[f"vec_{n}"] = bench_vec_env(task, n, 0, seconds)
+    r["vec_1024_1t"] = bench_vec_env(task, 1024, 1, seconds)
     print(f"[bench] AsyncVectorEnv over {async_n} single-world envs ...", flush=True)
-    r["async"] = bench_async(async_n, seconds)
+    r["async"] = bench_async(task, async_n, seconds)
     print("[bench] end-to-end PPO ...", flush=True)
-    r["ppo_1t"] = bench_ppo(ppo_iterations, 1)
-    r["ppo_all"] = bench_ppo(ppo_iterations, cores)
+    r["ppo_1t"] = bench_ppo(ppo_iterations, 1, stage)
+    r["ppo_all"] = bench_ppo(ppo_iterations, cores, stage)
 
     lines = [
         f"Measured {dt.date.today().isoformat()} on {platform.machine()}, {cores} cores, "
-        f"MuJoCo {mujoco.__version__}, {TASK}, random actions, physics steps/s (all worlds' substeps).",
+        f"MuJoCo {mujoco.__version__}, {task}, random actions, physics steps/s (all worlds' substeps).",
         "",
         "| what | physics steps/s | ratio |",
         "|---|---:|---:|",
@@ -180,8 +182,8 @@ def run(seconds: float, ppo_iterations: int, async_n: int) -> tuple[list[str], d
     return lines, r
 
 
-def _batch_only(n: int, nthread: int, seconds: float) -> float:
-    env = make_vec_env(TASK, num_envs=n, nthread=nthread, seed=0, return_final_obs=False)
+def _batch_only(task: str, n: int, nthread: int, seconds: float) -> float:
+    env = make_vec_env(task, num_envs=n, nthread=nthread, seed=0, return_final_obs=False)
     rng = np.random.default_rng(0)
 
     def one_step() -> None:
@@ -193,8 +195,8 @@ def _batch_only(n: int, nthread: int, seconds: float) -> float:
     return _rate(one_step, n * DECIMATION, seconds)
 
 
-def write_benchmarks(lines: list[str], path: Path) -> None:
-    begin, end = "<!-- bench:begin -->", "<!-- bench:end -->"
+def write_benchmarks(lines: list[str], path: Path, stage: str = "stand") -> None:
+    begin, end = f"<!-- bench:{stage}:begin -->", f"<!-- bench:{stage}:end -->"
     text = path.read_text() if path.exists() else f"# Benchmarks\n\n{begin}\n{end}\n"
     if begin not in text:
         text += f"\n{begin}\n{end}\n"
@@ -214,11 +216,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--async-envs", type=int, default=32)
     parser.add_argument("--out", type=Path, default=Path("BENCHMARKS.md"))
     parser.add_argument("--no-write", action="store_true", help="print only")
+    parser.add_argument("--stage", choices=sorted(STAGE_TASKS), default="stand")
     args = parser.parse_args(argv)
-    lines, _ = run(args.seconds, args.ppo_iterations, args.async_envs)
+    lines, _ = run(args.seconds, args.ppo_iterations, args.async_envs, args.stage)
     print("\n".join(lines))
     if not args.no_write:
-        write_benchmarks(lines, args.out)
+        write_benchmarks(lines, args.out, args.stage)
         print(f"[bench] updated {args.out}")
 
 
