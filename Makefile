@@ -20,7 +20,6 @@ $(STAMP): pyproject.toml
 assets: install
 	$(VENV)/bin/ceer-assets fetch
 	$(VENV)/bin/ceer-motions fetch
-	$(VENV)/bin/ceer-motions retarget
 	$(VENV)/bin/ceer-motions generate --minutes 30
 
 test: assets

@@ -69,7 +69,7 @@ def test_bad_file_names_file_key_expectation(tmp_path, kin, case):
     assert err.value.key == key and str(path) in str(err.value) and expected in str(err.value)
 
 
-@pytest.mark.parametrize("case", ["missing key", "nan", "object array"])
+@pytest.mark.parametrize("case", sorted(BAD_CASES))
 def test_inspect_bad_file_cli(tmp_path, kin, case):
     path = _write(tmp_path, kin, BAD_CASES[case][0])
     proc = subprocess.run([sys.executable, "-m", "ceer_envs.motion.cli", "inspect", str(path)],
