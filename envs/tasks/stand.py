@@ -7,6 +7,7 @@ from ceer_envs.mdp import events
 from ceer_envs.mdp import observations as obs
 from ceer_envs.mdp import rewards as rew
 from ceer_envs.mdp import terminations as term
+from ceer_envs.tasks.common import proprio_group
 from ceer_envs.terms import ObsTerm, Term, TerminationTerm
 
 STAND_ROOT_HEIGHT_M = 0.75
@@ -19,12 +20,7 @@ def make_stand_cfg(
     action_history: int = 2,
 ) -> EnvCfg:
     """The standing task. Push pushes the pelvis by up to ``push_speed_m_s`` in x and y."""
-    proprio = {
-        "projected_gravity": ObsTerm(obs.projected_gravity, noise_std=0.05),
-        "root_ang_vel_b": ObsTerm(obs.root_ang_vel_b, noise_std=0.2, scale=0.25),
-        "joint_pos_rel": ObsTerm(obs.joint_pos_rel, noise_std=0.01, history=joint_pos_history),
-        "last_action": ObsTerm(obs.last_action, history=action_history),
-    }
+    proprio = proprio_group(joint_pos_history, action_history)
     privileged = {
         "root_lin_vel_b": ObsTerm(obs.root_lin_vel_b),
         "root_height": ObsTerm(obs.root_height),

@@ -15,6 +15,7 @@ from ceer_envs.mdp import tracking as trk
 from ceer_envs.mdp.forces import ForceCfg, make_spring_forces
 from ceer_envs.mdp.motion_reference import make_motion_reference
 from ceer_envs.mdp.randomization import RandomizationCfg, make_randomization
+from ceer_envs.tasks.common import proprio_group
 from ceer_envs.terms import ObsTerm, Term, TerminationTerm
 from ceer_robots.g1 import CollisionSet, G1Options
 
@@ -32,12 +33,7 @@ def make_track_cfg(
     episode_length_s: float = 10.0,
 ) -> EnvCfg:
     """The tracking task. ``motions``: clip files/folders (default: the manifest's ``split``)."""
-    proprio = {
-        "projected_gravity": ObsTerm(obs.projected_gravity, noise_std=0.05),
-        "root_ang_vel_b": ObsTerm(obs.root_ang_vel_b, noise_std=0.2, scale=0.25),
-        "joint_pos_rel": ObsTerm(obs.joint_pos_rel, noise_std=0.01, history=joint_pos_history),
-        "last_action": ObsTerm(obs.last_action, history=action_history),
-    }
+    proprio = proprio_group(joint_pos_history, action_history)
     ref_joints = {
         "ref_joint_pos": ObsTerm(trk.ref_joint_pos),
         "ref_joint_vel": ObsTerm(trk.ref_joint_vel, scale=0.05),
