@@ -1,11 +1,13 @@
 # ceer-train: the default is what `make train` runs.
-# The stage comes last: it selects its own env, reward and algo options (and may set any key).
+# The stage comes after the groups it selects (its own env, reward and algo options); an
+# ablation comes last and holds only its deltas.
 defaults:
   - env: g1_stand
   - reward: stand
   - algo: ppo
   - _self_
   - stage: stand
+  - ablation: none
 
 seed: 0
 max_iterations: 300

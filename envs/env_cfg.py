@@ -59,6 +59,9 @@ class EnvCfg:
     reset: Term
     """Event that samples the initial state of the worlds being reset: func(env, ids, **params)."""
     events: Mapping[str, IntervalEvent] = field(default_factory=dict)
+    metrics: Mapping[str, Term] = field(default_factory=dict)
+    """Per-step diagnostics ``f(env) -> (N,)``; their mean over the worlds is logged as
+    ``Metrics/<name>`` (the term's weight is ignored)."""
     components: Mapping[str, Callable[..., Component]] = field(default_factory=dict)
     """Factories ``f(env) -> Component``, built in order when the env is built."""
     robot: G1Options = field(default_factory=G1Options)

@@ -159,6 +159,8 @@ class CeerVectorEnv(VectorEnv):
         n_unstable = int(np.count_nonzero(self.unstable))
         self.unstable_count += n_unstable
         log["Metrics/unstable_worlds"] = float(n_unstable)
+        for name, metric in self.cfg.metrics.items():
+            log[f"Metrics/{name}"] = float(np.mean(metric(self)))
         info["log"] = log
         info["reward_terms"] = self.rewards.step_terms
         info["unstable"] = self.unstable.copy()

@@ -17,13 +17,23 @@ def _compose(overrides=()):
 
 
 def test_there_are_configs():
-    assert {g for g, _ in GROUP_OPTIONS} >= {"stage", "env", "reward", "algo"}
+    assert {g for g, _ in GROUP_OPTIONS} >= {"stage", "env", "reward", "algo", "ablation"}
+
+
+def test_no_force_ablation_turns_the_forces_off():
+    cfg = _compose(["stage=teacher", "ablation=no_force", "env.num_envs=2", "env.sim_threads=1"])
+    assert cfg.env.task_kwargs.forces is False and cfg.run_name == "no_force"
+    env = make_env(cfg)
+    assert not env.components["forces"].enabled and not env.components["forces"].active.any()
 
 
 @pytest.mark.parametrize("group, option", GROUP_OPTIONS)
 def test_every_config_composes(group, option):
     cfg = _compose([f"{group}={option}"])
-    assert cfg[group] is not None
+    if group == "stage":
+        assert cfg.stage.name == option
+    elif group != "ablation":  # ablations are global deltas, with no key of their own
+        assert cfg[group] is not None
     assert runner_cfg(cfg)["algorithm"]["class_name"] == "PPO"
 
 

@@ -187,6 +187,28 @@ def undesired_contacts(env: CeerVectorEnv, threshold_n: float = 1.0,
     return np.sum(f > threshold_n, axis=1).astype(float)
 
 
+# -------------------------------------------------------------------------- metrics
+def ee_error_m(env: CeerVectorEnv) -> np.ndarray:
+    """Mean distance of the hands to their impedance targets (m)."""
+    f = env.components["forces"]
+    return np.linalg.norm(f.point_pos_w(env)[:, :2] - f.x_imp_w[:, :2], axis=-1).mean(axis=1)
+
+
+def anchor_error_m(env: CeerVectorEnv) -> np.ndarray:
+    return np.linalg.norm(anchor_pos_error_h(env), axis=1)
+
+
+def joint_error_rad(env: CeerVectorEnv) -> np.ndarray:
+    """RMS over joints of the joint position error to the reference (rad)."""
+    err = state.joint_pos(env) - env.components["motion"].frame.joint_pos
+    return np.sqrt(np.mean(err**2, axis=1))
+
+
+def external_force_n(env: CeerVectorEnv) -> np.ndarray:
+    """Summed magnitude of the external forces at the three points (N)."""
+    return np.linalg.norm(env.components["forces"].force_w, axis=-1).sum(axis=1)
+
+
 # --------------------------------------------------------------------- terminations
 def anchor_height_deviation(env: CeerVectorEnv, max_m: float = 0.25) -> np.ndarray:
     m = env.components["motion"]

@@ -79,6 +79,9 @@ def make_track_cfg(
         "foot_height": TerminationTerm(trk.foot_height_deviation, params={"max_m": 0.25}),
         "ee_deviation": TerminationTerm(trk.ee_deviation, params={"max_m": 0.4}),
     }
+    metrics = {name: Term(fn) for name, fn in (("ee_error_m", trk.ee_error_m), ("anchor_error_m", trk.anchor_error_m),
+                                                ("joint_error_rad", trk.joint_error_rad),
+                                                ("external_force_n", trk.external_force_n))}
     components = {"motion": make_motion_reference(motions=motions, split=split, manifest=manifest)}
     if randomize:
         components["randomization"] = make_randomization(RandomizationCfg())
@@ -94,6 +97,7 @@ def make_track_cfg(
         reset=Term(trk.reset_from_motion),
         events=evts,
         components=components,
+        metrics=metrics,
         robot=G1Options(collision=CollisionSet(body_floor=True)),
         episode_length_s=episode_length_s,
         obs_noise=randomize,
