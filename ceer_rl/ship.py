@@ -1,0 +1,110 @@
+"""Ship a trained checkpoint with its card: ``python -m ceer_rl.ship --run RUN --out checkpoints/NAME``.
+
+Copies the run's latest ``model_<it>.pt`` to ``OUT/model.pt`` and its resolved
+``config.yaml`` beside it (``ceer-eval --policy OUT`` reads both), and writes
+``OUT/CARD.md`` and ``OUT/card.json``: config, iterations, env steps, wall time,
+machine, the learning curve from the TensorBoard log, evaluation results
+(``--eval results.json ...``), and the commands that reproduce and continue it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import os
+import platform
+import shutil
+from pathlib import Path
+
+import torch
+from omegaconf import OmegaConf
+
+from ceer_rl.eval import markdown_table
+from ceer_rl.rsl_adapter import latest_checkpoint
+
+CURVE_TAGS = ("Train/mean_episode_length", "Train/mean_reward", "Perf/collection_time", "Perf/learning_time")
+
+
+def read_scalars(run: Path) -> dict[str, list[tuple[int, float]]]:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(run), size_guidance={"scalars": 0})
+    acc.Reload()
+    tags = set(acc.Tags().get("scalars", []))
+    return {t: [(e.step, e.value) for e in acc.Scalars(t)] for t in CURVE_TAGS if t in tags}
+
+
+def _copy_atomic(src: Path, dst: Path) -> None:
+    tmp = dst.with_name(f".{dst.name}.tmp")
+    shutil.copyfile(src, tmp)
+    os.replace(tmp, dst)
+
+
+def ship(run: Path, out: Path, evals: list[Path], every: int = 50) -> dict:
+    ckpt = latest_checkpoint(run)
+    if ckpt is None:
+        raise FileNotFoundError(f"{run}: no model_<it>.pt")
+    cfg = OmegaConf.load(run / "config.yaml")
+    state = torch.load(ckpt, map_location="cpu", weights_only=False)
+    iterations = int(state["iter"]) + 1
+    out.mkdir(parents=True, exist_ok=True)
+    _copy_atomic(ckpt, out / "model.pt")
+    _copy_atomic(run / "config.yaml", out / "config.yaml")
+    scalars = read_scalars(run)
+    coll = dict(scalars.get("Perf/collection_time", []))
+    learn = dict(scalars.get("Perf/learning_time", []))
+    wall = {}
+    total = 0.0
+    for it in sorted(i for i in coll if i < iterations):  # the log may run past the checkpoint
+        total += coll[it] + learn.get(it, 0.0)
+        wall[it] = total
+    steps_per_it = int(cfg.env.num_envs) * int(cfg.algo.num_steps_per_env)
+    length = dict(scalars.get("Train/mean_episode_length", []))
+    reward = dict(scalars.get("Train/mean_reward", []))
+    curve = [{"iteration": it, "wall_s": round(wall.get(it, float("nan")), 1), "env_steps": (it + 1) * steps_per_it,
+              "mean_episode_length": round(length[it], 2), "mean_reward": round(reward.get(it, float("nan")), 3)}
+             for it in sorted(i for i in length if i < iterations) if it % every == 0 or it == iterations - 1]
+    results = [json.loads(Path(e).read_text()) for e in evals]
+    card = {
+        "checkpoint": str(ckpt), "iterations": iterations, "env_steps": iterations * steps_per_it,
+        "train_wall_s": round(total, 1), "stage": cfg.stage.name, "task": cfg.stage.task,
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()} (no GPU)",
+        "shipped": dt.date.today().isoformat(), "curve": curve, "eval": results,
+        "reproduce": f"ceer-train stage={cfg.stage.name} run_name={cfg.run_name} max_iterations={iterations}",
+        "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
+    }
+    (out / "card.json").write_text(json.dumps(card, indent=1))
+    lines = [
+        f"# {cfg.stage.name} checkpoint ({cfg.stage.task})", "",
+        f"- iterations: {iterations} ({card['env_steps']:,} env steps, {steps_per_it:,} per iteration)",
+        f"- training wall time (collection + learning): {total / 3600:.2f} h",
+        f"- machine: {card['machine']}", f"- shipped: {card['shipped']} from `{ckpt}`",
+        "- config: `config.yaml` beside this card (the run's resolved Hydra config)",
+        f"- reproduce: `{card['reproduce']}`", f"- continue training: `{card['continue']}`", "",
+        "## Learning curve", "", "| iteration | wall s | env steps | mean episode length | mean reward |",
+        "|---:|---:|---:|---:|---:|",
+    ]
+    lines += [f"| {c['iteration']} | {c['wall_s']} | {c['env_steps']:,} | {c['mean_episode_length']} | "
+              f"{c['mean_reward']} |" for c in curve]
+    for r in results:
+        lines += ["", f"## Evaluation: `ceer-eval tracking --pushes {r['pushes']}` ({r['episodes']} episodes, "
+                  f"seed {r['seed']})", "", markdown_table(r)]
+    (out / "CARD.md").write_text("\n".join(lines) + "\n")
+    return card
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m ceer_rl.ship", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--run", type=Path, required=True)
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--eval", type=Path, nargs="*", default=[], help="results.json files of ceer-eval")
+    parser.add_argument("--every", type=int, default=50, help="learning-curve rows every N iterations")
+    args = parser.parse_args(argv)
+    card = ship(args.run, args.out, args.eval, args.every)
+    print(f"shipped {card['checkpoint']} -> {args.out} ({card['iterations']} iterations)")
+
+
+if __name__ == "__main__":
+    main()
