@@ -94,3 +94,11 @@ def test_failed_episodes_feed_the_adaptive_bins():
     for _ in range(30):  # zero actions: the robots fall, episodes fail
         env.step(np.zeros((16, 29), np.float32))
     assert lib.bin_failure_rate.sum() > 0.0
+
+
+def test_tracking_kernel_hand_worked():
+    from ceer_envs.mdp.tracking import _vector_tracking_exp
+
+    actual = np.zeros((1, 2, 3))
+    actual[0, 1, 0] = 0.3  # one of two bodies 0.3 m off: mean squared error 0.045 m^2
+    assert _vector_tracking_exp(actual, np.zeros((1, 2, 3)), 0.3)[0] == pytest.approx(np.exp(-0.5))

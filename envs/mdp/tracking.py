@@ -113,29 +113,31 @@ def force_excess(env: CeerVectorEnv, safe_n: float = 20.0) -> np.ndarray:
     return np.sum(np.maximum(0.0, np.linalg.norm(f.spring_w, axis=-1) - safe_n), axis=1)
 
 
+def _vector_tracking_exp(actual: np.ndarray, target: np.ndarray, sigma: float) -> np.ndarray:
+    """exp(-mean over bodies of |actual - target|^2 / sigma^2). Shapes (N, B, 3) -> (N,)"""
+    return np.exp(-np.sum((actual - target) ** 2, axis=-1).mean(axis=1) / sigma**2)
+
+
 def body_pos_exp(env: CeerVectorEnv, sigma_m: float = 0.3, bodies: tuple[str, ...] = TRACKED_BODIES) -> np.ndarray:
     m, b = env.components["motion"], _ids(env, bodies)
-    err = np.sum((state.body_pos_w(env)[:, b] - m.body_pos_target_w[:, b]) ** 2, axis=-1)
-    return np.exp(-err.mean(axis=1) / sigma_m**2)
+    return _vector_tracking_exp(state.body_pos_w(env)[:, b], m.body_pos_target_w[:, b], sigma_m)
 
 
 def body_rot_exp(env: CeerVectorEnv, sigma_rad: float = 0.4, bodies: tuple[str, ...] = TRACKED_BODIES) -> np.ndarray:
+    """exp(-mean over bodies of the squared geodesic angle to the target / sigma^2)."""
     m, b = env.components["motion"], _ids(env, bodies)
     rel = math_np.quat_mul(math_np.quat_conj(state.body_quat_w(env)[:, b]), m.body_quat_target_w[:, b])
-    ang = np.linalg.norm(math_np.quat_to_rotvec(rel), axis=-1)
-    return np.exp(-(ang**2).mean(axis=1) / sigma_rad**2)
+    return _vector_tracking_exp(math_np.quat_to_rotvec(rel), 0.0, sigma_rad)
 
 
 def body_lin_vel_exp(env: CeerVectorEnv, sigma: float = 1.0, bodies: tuple[str, ...] = TRACKED_BODIES) -> np.ndarray:
     m, b = env.components["motion"], _ids(env, bodies)
-    err = np.sum((state.body_lin_vel_w(env)[:, b] - m.body_lin_vel_target_w[:, b]) ** 2, axis=-1)
-    return np.exp(-err.mean(axis=1) / sigma**2)
+    return _vector_tracking_exp(state.body_lin_vel_w(env)[:, b], m.body_lin_vel_target_w[:, b], sigma)
 
 
 def body_ang_vel_exp(env: CeerVectorEnv, sigma: float = 3.14, bodies: tuple[str, ...] = TRACKED_BODIES) -> np.ndarray:
     m, b = env.components["motion"], _ids(env, bodies)
-    err = np.sum((state.body_ang_vel_w(env)[:, b] - m.body_ang_vel_target_w[:, b]) ** 2, axis=-1)
-    return np.exp(-err.mean(axis=1) / sigma**2)
+    return _vector_tracking_exp(state.body_ang_vel_w(env)[:, b], m.body_ang_vel_target_w[:, b], sigma)
 
 
 def anchor_pos_exp(env: CeerVectorEnv, sigma_m: float = 0.3) -> np.ndarray:
