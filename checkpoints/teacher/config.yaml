@@ -1,0 +1,91 @@
+env:
+  num_envs: 256
+  sim_threads: 0
+  obs_noise: true
+  task_kwargs:
+    motions: null
+    split: train
+    forces: true
+    randomize: true
+    push_speed_m_s: 0.5
+    push_interval_s:
+    - 4.0
+    - 8.0
+    joint_pos_history: 3
+    action_history: 2
+    episode_length_s: 10.0
+reward:
+  ee_impedance: 1.0
+  force_excess: -0.05
+  body_pos: 1.0
+  body_rot: 1.0
+  body_lin_vel: 1.0
+  body_ang_vel: 1.0
+  anchor_pos: 0.5
+  anchor_rot: 0.5
+  joint_pos: 0.5
+  foot_contact: 0.2
+  foot_slip: -0.2
+  action_rate: -0.05
+  joint_limit: -5.0
+  torque: -1.0e-05
+  undesired_contacts: -0.1
+  alive: 0.5
+  termination: -20.0
+algo:
+  num_steps_per_env: 24
+  save_interval: 50
+  check_for_nan: true
+  logger: tensorboard
+  obs_groups:
+    actor:
+    - ref_joints
+    - proprio
+    - privileged
+    critic:
+    - ref_joints
+    - proprio
+    - privileged
+  actor:
+    class_name: MLPModel
+    hidden_dims:
+    - 256
+    - 256
+    - 128
+    activation: elu
+    obs_normalization: true
+    distribution_cfg:
+      class_name: GaussianDistribution
+      init_std: 1.0
+      std_type: scalar
+  critic:
+    class_name: MLPModel
+    hidden_dims:
+    - 256
+    - 256
+    - 128
+    activation: elu
+    obs_normalization: true
+  algorithm:
+    class_name: PPO
+    num_learning_epochs: 5
+    num_mini_batches: 4
+    clip_param: 0.2
+    gamma: 0.99
+    lam: 0.95
+    value_loss_coef: 1.0
+    entropy_coef: 0.005
+    learning_rate: 0.001
+    max_grad_norm: 1.0
+    schedule: adaptive
+    desired_kl: 0.01
+seed: 0
+max_iterations: 20000
+run_name: default
+resume: true
+run_dir: runs/teacher/default
+resume_from: null
+torch_threads: 1
+stage:
+  name: teacher
+  task: CEER/G1Track-v0
