@@ -27,7 +27,14 @@ from ceer_envs.motion.sources import library_dir
 if TYPE_CHECKING:
     from ceer_envs.vector_env import CeerVectorEnv
 
-DEFAULT_MANIFEST = Path(__file__).resolve().parents[2] / "motion_data" / "manifest.yaml"
+def default_manifest() -> Path:
+    """motion_data/manifest.yaml of the checkout, or the copy installed as package data."""
+    repo = Path(__file__).resolve().parents[2] / "motion_data" / "manifest.yaml"
+    if repo.exists():
+        return repo
+    from importlib import resources
+
+    return Path(str(resources.files("ceer_motion_data") / "manifest.yaml"))
 
 
 def load_library(motions: list[str] | None, split: str | None, manifest: str | None,
@@ -35,7 +42,7 @@ def load_library(motions: list[str] | None, split: str | None, manifest: str | N
     """``motions``: explicit files/folders; else the manifest's clips of ``split`` in the library cache."""
     if motions:
         return MotionLibrary.from_paths([Path(m).expanduser() for m in motions], bin_s=bin_s)
-    path = Path(manifest) if manifest else DEFAULT_MANIFEST
+    path = Path(manifest) if manifest else default_manifest()
     if not path.exists():
         raise FileNotFoundError(f"{path}: no motion manifest; pass motions=[...] or run `ceer-motions manifest`")
     files = clip_paths(read_manifest(path), split=split)
