@@ -124,7 +124,3 @@ def load_policy(checkpoint: Path, env: CeerVectorEnv, train_cfg: dict):
     runner = make_runner(env, train_cfg, log_dir=None)
     runner.load(str(checkpoint), load_cfg={"actor": True})
     return runner.get_inference_policy()
-
-
-def observations_td(env: CeerVectorEnv) -> TensorDict:
-    return RslVecEnv(env).get_observations()

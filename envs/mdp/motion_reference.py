@@ -27,6 +27,7 @@ from ceer_envs.motion.sources import library_dir
 if TYPE_CHECKING:
     from ceer_envs.vector_env import CeerVectorEnv
 
+
 def default_manifest() -> Path:
     """motion_data/manifest.yaml of the checkout, or the copy installed as package data."""
     repo = Path(__file__).resolve().parents[2] / "motion_data" / "manifest.yaml"
@@ -137,8 +138,6 @@ class MotionReference(Component):
         self.body_quat_target_w = math_np.quat_mul(dq, fr.body_quat_w)
         self.body_lin_vel_target_w = math_np.quat_rotate(dq, fr.body_lin_vel_w)
         self.body_ang_vel_target_w = math_np.quat_rotate(dq, fr.body_ang_vel_w)
-        self.yaw_offset_quat = dyaw
-        """Rotation from the raw reference's heading to the robot's. Shape: (N, 4)"""
 
 
 def make_motion_reference(**params):

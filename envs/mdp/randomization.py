@@ -47,7 +47,6 @@ class DomainRandomization(Component):
         n = env.num_envs
         self.joint_offset = np.zeros((n, env.num_actions))
         self.delayed = np.zeros(n, dtype=bool)
-        self.pd_scale = np.ones((n, env.num_actions))
 
     def reset(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
         c, rng, n, nom = self.cfg, env.rng, len(ids), self.nominal
@@ -59,7 +58,6 @@ class DomainRandomization(Component):
         ipos[:, self.torso] += rng.uniform(-c.torso_com_offset_m, c.torso_com_offset_m, (n, 3))
         self.ipos[ids] = ipos
         scale = rng.uniform(*c.pd_gain_scale, (n, env.num_actions))
-        self.pd_scale[ids] = scale
         self.gainprm[ids] = nom["gainprm"]
         self.gainprm[ids, :, 0] = nom["gainprm"][:, 0] * scale
         self.biasprm[ids] = nom["biasprm"]
