@@ -85,8 +85,11 @@ def bench_async(task: str, n: int, seconds: float) -> float:
         env.close()
 
 
-def bench_ppo(iterations: int, torch_threads: int, stage: str = "stand") -> dict[str, float]:
-    """End-to-end rsl-rl PPO with the default config: steps/s, collection and learning s/iteration."""
+def bench_ppo(iterations: int, torch_threads: int, stage: str = "stand",
+              learner_threads: int | None = None) -> dict[str, float]:
+    """End-to-end rsl-rl PPO with the default config: steps/s, collection and learning s/iteration.
+
+    ``torch_threads`` while collecting; ``learner_threads`` for the update (None: the same)."""
     import torch
     from hydra import compose, initialize_config_module
 
@@ -97,7 +100,7 @@ def bench_ppo(iterations: int, torch_threads: int, stage: str = "stand") -> dict
     with initialize_config_module(config_module="ceer_conf", version_base=None):
         cfg = compose(config_name="config", overrides=[f"stage={stage}"])
     env = make_env(cfg)
-    runner = make_runner(env, runner_cfg(cfg), log_dir=None)
+    runner = make_runner(env, runner_cfg(cfg), log_dir=None, learner_threads=learner_threads)
     collect = [0.0]
     inner_step = runner.env.step
 
@@ -146,6 +149,7 @@ def run(seconds: float, ppo_iterations: int, async_n: int, stage: str = "stand")
     print("[bench] end-to-end PPO ...", flush=True)
     r["ppo_1t"] = bench_ppo(ppo_iterations, 1, stage)
     r["ppo_all"] = bench_ppo(ppo_iterations, cores, stage)
+    r["ppo_split"] = bench_ppo(ppo_iterations, 1, stage, learner_threads=cores)
 
     lines = [
         f"Measured {dt.date.today().isoformat()} on {platform.machine()}, {cores} cores, "
@@ -171,13 +175,16 @@ def run(seconds: float, ppo_iterations: int, async_n: int, stage: str = "stand")
         "| (d) end-to-end PPO, default config | policy steps/s | collection s/it | learning s/it |",
         "|---|---:|---:|---:|",
     ]
-    for key, label in (("ppo_1t", "torch 1 thread"), ("ppo_all", f"torch {cores} threads")):
+    for key, label in (("ppo_1t", "torch 1 thread"), ("ppo_all", f"torch {cores} threads"),
+                       ("ppo_split", f"torch 1 thread collecting, {cores} learning (the default)")):
         p = r[key]
         lines.append(f"| N={p['num_envs']}, {label} | {p['steps_per_s']:,.0f} | {p['collect_s_per_it']:.2f} | "
                      f"{p['other_s_per_it']:.2f} |")
-    p = r["ppo_1t"]
+    p = r["ppo_split"]
     lines.append("")
-    lines.append(f"End-to-end PPO (torch 1 thread) runs physics at {p['physics_steps_per_s']:,.0f} steps/s, "
+    lines.append(f"Split threads run {p['steps_per_s'] / r['ppo_1t']['steps_per_s']:.2f} x the policy steps/s of "
+                 f"1 thread throughout.")
+    lines.append(f"End-to-end PPO (the default threads) runs physics at {p['physics_steps_per_s']:,.0f} steps/s, "
                  f"{p['physics_steps_per_s'] / r['vec_256']:.2f} of the vector env alone at N=256.")
     return lines, r
 

@@ -7,8 +7,12 @@
 the latest ``model_<it>.pt``) and the run's ``config.yaml``. ``--motions``: clips or
 folders of clips, any npz in the format (not only the library's). ``--episodes``:
 rollouts in total, spread over the clips in turn, each from the clip's start to its
-end or a fall. Pushes ``default``: the spring forces and pelvis kicks of training;
-``off``: neither. Evaluation has no observation noise and no domain randomisation.
+end or a fall. A fall: the pelvis height or tilt is off the reference's (the training
+terminations ``anchor_height``, ``anchor_orientation``) or the simulation went unstable;
+the hand and foot deviation terminations of training are off, so a stray hand is measured
+(``ee_lost_rate``: episodes with a hand > 0.4 m from its target) rather than ending the
+episode. Each episode's end reason is counted in ``ends``. Pushes ``default``: the spring
+forces and pelvis kicks of training; ``off``: neither. Evaluation has no observation noise and no domain randomisation.
 Prints a markdown table; writes ``DIR/results.json`` atomically.
 """
 
@@ -65,6 +69,7 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
     tk.forces = pushes == "default"
     tk.push_speed_m_s = tk.push_speed_m_s if pushes == "default" else 0.0
     tk.episode_length_s = 1e6  # the clip's end ends an episode
+    tk.terminate_on_tracking_error = False  # only falls (and the clip's end) end an episode
     cfg.env.obs_noise = False
     n = max(1, min(num_envs, episodes))
     env = make_env(cfg, num_envs=n, seed=seed)
@@ -86,11 +91,12 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
         live = motion.episode_ids.copy()
         obs, _, _, _ = rsl.step(actions)
         finished = env.terminated | env.truncated
-        failed = np.zeros(n, dtype=bool)
-        for name, mask in env.terminations.masks.items():
+        reason = np.full(n, "clip_end", dtype=object)
+        for name, mask in reversed(env.terminations.masks.items()):
             if name not in FAILURE_TERMS_EXCLUDED:
-                failed |= mask
-        failed |= env.unstable
+                reason[mask] = name  # the first failure term in the task's order wins
+        reason[env.unstable] = "unstable"
+        failed = reason != "clip_end"
         for w in range(n):
             e = live[w]
             if e < 0:
@@ -98,6 +104,7 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
             tr = traces[e]
             if finished[w]:
                 tr.fell = bool(failed[w])
+                tr.end = str(reason[w])
                 done_episodes += 1
                 continue
             hand = forces.point_pos_w(env)[w, :2]
@@ -120,7 +127,7 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
 
 def markdown_table(result: dict) -> str:
     cols = ("episodes", "ee_pos_rmse_m", "ee_pos_std_m", "ee_rot_err_rad", "ee_rot_std_rad", "ee_jerk_rms",
-            "joint_rmse_rad", "fall_rate")
+            "joint_rmse_rad", "fall_rate", "ee_lost_rate")
     lines = ["| clip | " + " | ".join(cols) + " |", "|---|" + "---:|" * len(cols)]
 
     def row(name, r):
@@ -129,6 +136,8 @@ def markdown_table(result: dict) -> str:
 
     lines += [row(name, r) for name, r in result["per_clip"].items()]
     lines.append(row("**all**", result))
+    lines.append("")
+    lines.append("episode ends: " + ", ".join(f"{k} {v}" for k, v in result["ends"].items()))
     return "\n".join(lines)
 
 

@@ -6,7 +6,8 @@ orientation (rad); EE jerk, the norm of the third finite difference of the hand
 position, (x[t+3] - 3 x[t+2] + 3 x[t+1] - x[t]) / dt^3 (m/s^3). Aggregates pool every
 frame of every episode: RMSE and std of the position error, mean and std of the
 orientation error, RMS of the jerk. Fall rate: the fraction of episodes that ended by
-a failure termination.
+a failure termination (a fall). EE lost rate: the fraction of episodes in which a hand was
+ever farther than ``EE_LOST_M`` from its target. ``ends``: episodes per end reason.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+EE_LOST_M = 0.4
 
 
 @dataclass
@@ -25,6 +28,7 @@ class EpisodeTrace:
     ee_pos_w: list = field(default_factory=list)  # per frame: (2, 3)
     joint_err_rad: list = field(default_factory=list)  # per frame: (29,)
     fell: bool = False
+    end: str = "clip_end"  # what ended the episode: clip_end or the failure termination's name
 
     def jerk(self) -> np.ndarray:
         """Norm of the EE jerk per frame and hand (m/s^3). Shape: (T - 3, 2)"""
@@ -53,4 +57,6 @@ def summarize(traces: list[EpisodeTrace]) -> dict:
         "ee_jerk_rms": float(np.sqrt(np.mean(jerk**2))) if len(jerk) else 0.0,
         "joint_rmse_rad": float(np.sqrt(np.mean(joints**2))),
         "fall_rate": float(np.mean([t.fell for t in traces])),
+        "ee_lost_rate": float(np.mean([np.max(t.ee_pos_err_m) > EE_LOST_M for t in traces])),
+        "ends": {end: sum(t.end == end for t in traces) for end in sorted({t.end for t in traces})},
     }

@@ -5,7 +5,9 @@
   share memory with numpy arrays (``torch.from_numpy``), actions are read as numpy
   views of the policy's tensor.
 * :class:`CeerRunner` is rsl-rl's ``OnPolicyRunner`` with atomic checkpoints.
-* :func:`make_runner` builds the runner from a plain config dict.
+* :func:`make_runner` builds the runner from a plain config dict; ``learner_threads``
+  gives PPO's update its own torch thread count (the rollout's small per-step batches
+  run fastest on one thread, the update's minibatches on all cores).
 """
 
 from __future__ import annotations
@@ -102,10 +104,32 @@ def latest_checkpoint(run_dir: Path) -> Path | None:
     return best[1] if best else None
 
 
-def make_runner(env: CeerVectorEnv, train_cfg: dict, log_dir: Path | None) -> CeerRunner:
-    """rsl-rl runner for ``env``; ``train_cfg`` is rsl-rl 5.5's dict (copied, never mutated)."""
-    return CeerRunner(RslVecEnv(env), copy.deepcopy(train_cfg), log_dir=str(log_dir) if log_dir else None,
-                      device="cpu")
+def make_runner(env: CeerVectorEnv, train_cfg: dict, log_dir: Path | None,
+                learner_threads: int | None = None) -> CeerRunner:
+    """rsl-rl runner for ``env``; ``train_cfg`` is rsl-rl 5.5's dict (copied, never mutated).
+
+    ``learner_threads``: torch threads for PPO's update (0: every core; None: leave the
+    current setting), restored to the rollout's count when the update returns.
+    """
+    runner = CeerRunner(RslVecEnv(env), copy.deepcopy(train_cfg), log_dir=str(log_dir) if log_dir else None,
+                        device="cpu")
+    if learner_threads is not None:
+        runner.alg.update = _with_torch_threads(runner.alg.update, learner_threads or (os.cpu_count() or 1))
+    return runner
+
+
+def _with_torch_threads(fn, threads: int):
+    """``fn`` run with ``threads`` torch threads (``run.__wrapped__`` is the function called)."""
+    def run(*args, **kwargs):
+        previous = torch.get_num_threads()
+        torch.set_num_threads(threads)
+        try:
+            return run.__wrapped__(*args, **kwargs)
+        finally:
+            torch.set_num_threads(previous)
+
+    run.__wrapped__ = fn
+    return run
 
 
 def resume(runner: CeerRunner, checkpoint: Path) -> int:

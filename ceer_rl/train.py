@@ -43,7 +43,7 @@ def train(cfg: DictConfig) -> Path:
     print(f"[ceer-train] {cfg.stage.task}: {env.num_envs} worlds on {env.sim.nthread} sim threads, "
           f"step {env.step_dt * 1000:.0f} ms, episode {env.max_episode_length} steps "
           f"(built in {time.perf_counter() - t0:.1f} s)", flush=True)
-    runner = make_runner(env, runner_cfg(cfg), log_dir=run_dir)
+    runner = make_runner(env, runner_cfg(cfg), log_dir=run_dir, learner_threads=int(cfg.learner_threads))
 
     start = 0
     ckpt = latest_checkpoint(run_dir) if cfg.resume else None

@@ -17,7 +17,8 @@ resume: true
 run_dir: runs/${stage.name}/${run_name}
 # a checkpoint file to continue from when run_dir holds none (e.g. checkpoints/teacher/model.pt)
 resume_from: null
-torch_threads: 1   # 1 learner thread: measured faster on 2 cores (BENCHMARKS.md)
+torch_threads: 1    # torch threads while collecting rollouts (policy inference on small batches)
+learner_threads: 0  # torch threads for PPO's update, 0: every core (BENCHMARKS.md: split threads)
 
 hydra:
   run:

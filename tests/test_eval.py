@@ -22,7 +22,8 @@ def test_jerk_of_a_cubic_is_exact():
 
 def test_summary_pools_frames():
     a = EpisodeTrace("a", 0.02, ee_pos_err_m=[[0.0, 0.3]], ee_rot_err_rad=[[0.1, 0.3]],
-                     ee_pos_w=[np.zeros((2, 3))] * 4, joint_err_rad=[np.full(29, 0.1)], fell=True)
+                     ee_pos_w=[np.zeros((2, 3))] * 4, joint_err_rad=[np.full(29, 0.1)], fell=True,
+                     end="anchor_height")
     b = EpisodeTrace("b", 0.02, ee_pos_err_m=[[0.4, 0.0]], ee_rot_err_rad=[[0.2, 0.2]],
                      ee_pos_w=[np.zeros((2, 3))] * 4, joint_err_rad=[np.full(29, 0.1)])
     r = summarize([a, b])
@@ -32,6 +33,10 @@ def test_summary_pools_frames():
     assert r["ee_rot_err_rad"] == pytest.approx(0.2)
     assert r["fall_rate"] == 0.5 and r["episodes"] == 2
     assert r["joint_rmse_rad"] == pytest.approx(0.1)
+    assert r["ee_lost_rate"] == 0.0  # 0.4 m is not farther than 0.4 m
+    b.ee_pos_err_m.append([0.0, 0.41])
+    assert summarize([a, b])["ee_lost_rate"] == 0.5
+    assert r["ends"] == {"anchor_height": 1, "clip_end": 1}
     with pytest.raises(ValueError):
         summarize([])
 
@@ -65,6 +70,9 @@ def test_ceer_eval_tracking_end_to_end(tmp_path):
         assert key in result
     assert result["episodes"] == 3 and 0.0 <= result["fall_rate"] <= 1.0
     assert list(result["per_clip"]) == ["idle_turn_270_001__A048"]
+    assert sum(result["ends"].values()) == 3 and "episode ends:" in proc.stdout
+    # evaluation ends episodes only by falls: the hand and foot deviation terminations are off
+    assert set(result["ends"]) <= {"clip_end", "anchor_height", "anchor_orientation", "unstable"}
 
 
 def test_ceer_eval_missing_config_is_a_clear_error(tmp_path):

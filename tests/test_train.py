@@ -52,3 +52,25 @@ def test_rsl_env_hands_out_fresh_observations():
     env.episode_length_buf = torch.full((4,), 7)
     assert env.env.episode_length.tolist() == [7, 7, 7, 7]
     assert env.episode_length_buf.tolist() == [7, 7, 7, 7]
+
+
+def test_ppo_update_runs_on_learner_threads_and_restores_the_rollout_count():
+    from ceer_rl.rsl_adapter import make_runner
+
+    env = make_vec_env("CEER/G1Stand-v0", num_envs=4, seed=0, nthread=1)
+    cfg = {"num_steps_per_env": 2, "save_interval": 10, "obs_groups": {"actor": ["proprio"], "critic": ["proprio"]},
+           "actor": {"class_name": "MLPModel", "hidden_dims": [8], "activation": "elu",
+                     "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 0.5}},
+           "critic": {"class_name": "MLPModel", "hidden_dims": [8], "activation": "elu"},
+           "algorithm": {"class_name": "PPO", "num_learning_epochs": 1, "num_mini_batches": 1}}
+    previous = torch.get_num_threads()
+    try:
+        torch.set_num_threads(1)
+        runner = make_runner(env, cfg, log_dir=None, learner_threads=2)
+        seen = []
+        assert callable(runner.alg.update.__wrapped__)  # PPO.update, bound
+        runner.alg.update.__wrapped__ = lambda: seen.append(torch.get_num_threads()) or {}
+        runner.alg.update()
+        assert seen == [2] and torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(previous)

@@ -11,3 +11,4 @@ task_kwargs:
   joint_pos_history: 3
   action_history: 2
   episode_length_s: 10.0
+  terminate_on_tracking_error: true  # end an episode when a hand or foot strays (off in ceer-eval)

@@ -31,8 +31,14 @@ def make_track_cfg(
     joint_pos_history: int = 3,
     action_history: int = 2,
     episode_length_s: float = 10.0,
+    terminate_on_tracking_error: bool = True,
 ) -> EnvCfg:
-    """The tracking task. ``motions``: clip files/folders (default: the manifest's ``split``)."""
+    """The tracking task. ``motions``: clip files/folders (default: the manifest's ``split``).
+
+    ``terminate_on_tracking_error``: end episodes when a foot or hand strays from its target
+    (training's early termination). Evaluation turns it off so that an episode ends only by a
+    fall (pelvis height or tilt off the reference), the clip's end or the time limit.
+    """
     proprio = proprio_group(joint_pos_history, action_history)
     ref_joints = {
         "ref_joint_pos": ObsTerm(trk.ref_joint_pos),
@@ -76,9 +82,10 @@ def make_track_cfg(
         "motion_end": TerminationTerm(trk.motion_ended, time_out=True),
         "anchor_height": TerminationTerm(trk.anchor_height_deviation, params={"max_m": 0.25}),
         "anchor_orientation": TerminationTerm(trk.anchor_orientation_deviation, params={"max_gz": 0.8}),
-        "foot_height": TerminationTerm(trk.foot_height_deviation, params={"max_m": 0.25}),
-        "ee_deviation": TerminationTerm(trk.ee_deviation, params={"max_m": 0.4}),
     }
+    if terminate_on_tracking_error:
+        terminations["foot_height"] = TerminationTerm(trk.foot_height_deviation, params={"max_m": 0.25})
+        terminations["ee_deviation"] = TerminationTerm(trk.ee_deviation, params={"max_m": 0.4})
     metrics = {name: Term(fn) for name, fn in (("ee_error_m", trk.ee_error_m), ("anchor_error_m", trk.anchor_error_m),
                                                 ("joint_error_rad", trk.joint_error_rad),
                                                 ("external_force_n", trk.external_force_n))}
