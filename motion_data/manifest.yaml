@@ -168,7 +168,7 @@ clips:
   package: holosoma==0.0.3
   license: Apache-2.0
   category: ''
-  scene: floor
+  scene: slope
   duration_s: 19.16
   frames: 959
   split: train

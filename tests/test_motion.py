@@ -122,6 +122,30 @@ def test_committed_manifest_holds_out_ten_percent_per_source():
             [c["id"].split("/")[1] for c in clips])
 
 
+def test_clip_paths_filter_split_scene_and_category(tmp_path):
+    from ceer_envs.motion.manifest import clip_paths
+
+    clips = [{"id": "a/walk", "split": "train", "scene": "floor", "category": "WalkandRun"},
+             {"id": "a/fall", "split": "train", "scene": "floor", "category": "Recovery"},
+             {"id": "b/climb", "split": "train", "scene": "boxes", "category": "climb"},
+             {"id": "b/test", "split": "held_out", "scene": "floor", "category": ""}]
+    names = lambda **kw: [p.stem for p in clip_paths({"clips": clips}, lib=tmp_path, **kw)]  # noqa: E731
+    assert names(split="train") == ["walk", "fall"]
+    assert names(split="train", skip_categories=("Recovery",)) == ["walk"]
+    assert names(split=None, scene=None) == ["walk", "fall", "climb", "test"]
+    assert clip_paths({"clips": clips}, split="held_out", lib=tmp_path) == [tmp_path / "b/test.npz"]
+
+
+def test_committed_manifest_marks_the_slope_crawl_off_the_floor():
+    from ceer_envs.motion.manifest import clip_paths
+
+    manifest = read_manifest(REPO / "motion_data/manifest.yaml")
+    scenes = {c["id"]: c["scene"] for c in manifest["clips"]}
+    assert scenes["holosoma/motion_crawl_slope"] == "slope"  # declared by its source (SOURCES scenes)
+    floor_train = {p.stem for p in clip_paths(manifest, split="train", skip_categories=("Recovery",))}
+    assert "motion_crawl_slope" not in floor_train and "fallAndGetUp1_subject1" not in floor_train
+
+
 def test_library_interpolates_and_clamps(kin):
     from ceer_envs.motion.library import MotionLibrary
 

@@ -4,6 +4,7 @@ obs_noise: true
 task_kwargs:
   motions: null     # null: the clips of motion_data/manifest.yaml with split `split`
   split: train
+  skip_categories: [Recovery]  # manifest categories left out (fall-and-get-up)
   forces: true      # spring forces at the hands and torso (the no_force ablation sets false)
   randomize: true   # domain randomisation
   push_speed_m_s: 0.5

@@ -39,14 +39,15 @@ def default_manifest() -> Path:
 
 
 def load_library(motions: list[str] | None, split: str | None, manifest: str | None,
-                 bin_s: float) -> MotionLibrary:
-    """``motions``: explicit files/folders; else the manifest's clips of ``split`` in the library cache."""
+                 bin_s: float, skip_categories: tuple[str, ...] = ()) -> MotionLibrary:
+    """``motions``: explicit files/folders; else the manifest's floor clips of ``split`` in the
+    library cache, less those of ``skip_categories``."""
     if motions:
         return MotionLibrary.from_paths([Path(m).expanduser() for m in motions], bin_s=bin_s)
     path = Path(manifest) if manifest else default_manifest()
     if not path.exists():
         raise FileNotFoundError(f"{path}: no motion manifest; pass motions=[...] or run `ceer-motions manifest`")
-    files = clip_paths(read_manifest(path), split=split)
+    files = clip_paths(read_manifest(path), split=split, skip_categories=tuple(skip_categories))
     missing = [f for f in files if not f.exists()]
     if missing:
         raise FileNotFoundError(f"{len(missing)} clips of {path} are not in {library_dir()} (first: {missing[0]}); "
@@ -56,8 +57,8 @@ def load_library(motions: list[str] | None, split: str | None, manifest: str | N
 
 class MotionReference(Component):
     def __init__(self, env: CeerVectorEnv, motions: list[str] | None = None, split: str | None = "train",
-                 manifest: str | None = None, bin_s: float = 1.0) -> None:
-        self.library = load_library(motions, split, manifest, bin_s)
+                 manifest: str | None = None, bin_s: float = 1.0, skip_categories: tuple[str, ...] = ()) -> None:
+        self.library = load_library(motions, split, manifest, bin_s, skip_categories)
         lib_bodies = self.library.body_names
         model_bodies = tuple(env.model.body(i).name for i in range(1, env.model.nbody))
         if lib_bodies != model_bodies:

@@ -20,6 +20,7 @@ def build_manifest(lib: Path | None = None) -> dict:
     from ceer_envs.motion.human_sources import HUMAN_SOURCES
 
     origins = {name: (src.wheel.requirement, src.license) for name, src in SOURCES.items()}
+    declared_scenes = {f"{name}/{stem}": scene for name, src in SOURCES.items() for stem, scene in src.scenes.items()}
     origins.update({name: (src.archive.requirement, src.license) for name, src in HUMAN_SOURCES.items()})
     origins.update({name: ("ceer", licence) for name, licence in GENERATED.items()})
     for name, (package, licence) in origins.items():
@@ -28,7 +29,7 @@ def build_manifest(lib: Path | None = None) -> dict:
         for f in files:
             clip = load_motion(f)
             category = clip.extras.get("category")
-            scene = clip.extras.get("scene")
+            scene = declared_scenes.get(f"{name}/{f.stem}", clip.extras.get("scene"))
             clips.append({
                 "id": f"{name}/{f.stem}",
                 "source": name,
@@ -66,8 +67,10 @@ def read_manifest(path: Path) -> dict:
 
 
 def clip_paths(manifest: dict, split: str | None = None, lib: Path | None = None,
-               scene: str | None = "floor") -> list[Path]:
-    """Library files of the manifest's clips of ``split`` and ``scene`` (None: any)."""
+               scene: str | None = "floor", skip_categories: tuple[str, ...] = ()) -> list[Path]:
+    """Library files of the manifest's clips of ``split`` and ``scene`` (None: any), leaving out
+    the clips whose category is in ``skip_categories``."""
     lib = lib or library_dir()
     return [lib / f"{c['id']}.npz" for c in manifest["clips"]
-            if (split is None or c["split"] == split) and (scene is None or c.get("scene", "floor") == scene)]
+            if (split is None or c["split"] == split) and (scene is None or c.get("scene", "floor") == scene)
+            and c.get("category", "") not in skip_categories]

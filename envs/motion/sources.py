@@ -10,7 +10,7 @@ from __future__ import annotations
 import hashlib
 import math
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +32,8 @@ class MotionSource:
     clips: tuple[str, ...] | None = None
     """Files (relative to the extracted folder) to take; None: every ``.npz``."""
     note: str = ""
+    scenes: dict[str, str] = field(default_factory=dict)
+    """Clips (file stem) that need more than a flat floor, by scene name (manifest ``scene``)."""
 
 
 SOURCES: dict[str, MotionSource] = {
@@ -57,6 +59,7 @@ SOURCES: dict[str, MotionSource] = {
         license="Apache-2.0",
         clips=("motion_crawl_slope.npz", "sub3_largebox_003_mj_w_obj.npz"),
         note="crawl on a slope; a large-box carry (with the box pose as extras)",
+        scenes={"motion_crawl_slope": "slope"},
     ),
 }
 

@@ -24,6 +24,7 @@ def make_track_cfg(
     motions: list[str] | None = None,
     split: str | None = "train",
     manifest: str | None = None,
+    skip_categories: tuple[str, ...] = ("Recovery",),
     forces: bool = True,
     randomize: bool = True,
     push_speed_m_s: float = 0.5,
@@ -35,6 +36,9 @@ def make_track_cfg(
 ) -> EnvCfg:
     """The tracking task. ``motions``: clip files/folders (default: the manifest's ``split``).
 
+    ``skip_categories``: manifest categories left out of the library (default: the
+    fall-and-get-up ``Recovery`` clip, which lies on the floor, which a loco-manipulation
+    teacher never should).
     ``terminate_on_tracking_error``: end episodes when a foot or hand strays from its target
     (training's early termination). Evaluation turns it off so that an episode ends only by a
     fall (pelvis height or tilt off the reference), the clip's end or the time limit.
@@ -89,7 +93,8 @@ def make_track_cfg(
     metrics = {name: Term(fn) for name, fn in (("ee_error_m", trk.ee_error_m), ("anchor_error_m", trk.anchor_error_m),
                                                 ("joint_error_rad", trk.joint_error_rad),
                                                 ("external_force_n", trk.external_force_n))}
-    components = {"motion": make_motion_reference(motions=motions, split=split, manifest=manifest)}
+    components = {"motion": make_motion_reference(motions=motions, split=split, manifest=manifest,
+                                                  skip_categories=tuple(skip_categories))}
     if randomize:
         components["randomization"] = make_randomization(RandomizationCfg())
     components["forces"] = make_spring_forces(ForceCfg(), enabled=forces)
