@@ -102,3 +102,23 @@ def test_tracking_kernel_hand_worked():
     actual = np.zeros((1, 2, 3))
     actual[0, 1, 0] = 0.3  # one of two bodies 0.3 m off: mean squared error 0.045 m^2
     assert _vector_tracking_exp(actual, np.zeros((1, 2, 3)), 0.3)[0] == pytest.approx(np.exp(-0.5))
+
+
+def test_reset_refreshes_only_its_worlds_and_matches_a_full_refresh():
+    env = make_vec_env("CEER/G1Track-v0", num_envs=6, seed=0, nthread=1)
+    env.reset(seed=0)
+    m = env.components["motion"]
+    ids = np.array([1, 4])
+    m.clip_ids[ids] = (m.clip_ids[ids] + 1) % m.library.num_clips
+    m.times_s[ids] += 0.37
+    before = m.body_pos_target_w.copy()
+    m.reset(env, ids)
+    arrays = lambda: [m.body_pos_target_w, m.body_quat_target_w, m.body_lin_vel_target_w,  # noqa: E731
+                      m.body_ang_vel_target_w, m.frame.joint_pos, m.frame.body_pos_w]
+    partial = [a.copy() for a in arrays()]
+    others = np.setdiff1d(np.arange(6), ids)
+    np.testing.assert_array_equal(partial[0][others], before[others])
+    assert not np.allclose(partial[0][ids], before[ids])
+    m._refresh(env)  # every world
+    for p, f in zip(partial, arrays(), strict=True):
+        np.testing.assert_allclose(p, f, atol=1e-12)

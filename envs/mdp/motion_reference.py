@@ -13,6 +13,7 @@ sits at the robot pelvis's x, y and heading. The per-step results are attributes
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -20,7 +21,7 @@ import numpy as np
 
 from ceer_envs import math_np
 from ceer_envs.env_cfg import Component
-from ceer_envs.motion.library import MotionLibrary
+from ceer_envs.motion.library import MotionFrame, MotionLibrary
 from ceer_envs.motion.manifest import clip_paths, read_manifest
 from ceer_envs.motion.sources import library_dir
 
@@ -72,8 +73,7 @@ class MotionReference(Component):
         self.clip_ids = np.zeros(n, dtype=np.int64)
         self.times_s = np.zeros(n)
         self.start_times_s = np.zeros(n)
-        self.frame = self.library.frame(self.clip_ids, self.times_s)
-        self._align(env)
+        self._refresh(env)
 
     # -- sampling and state
     def set_playlist(self, clip_ids: list[int]) -> None:
@@ -109,7 +109,7 @@ class MotionReference(Component):
         return qpos, qvel
 
     def reset(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
-        self._refresh(env)
+        self._refresh(env, ids)  # the other worlds were refreshed by post_physics
 
     def post_physics(self, env: CeerVectorEnv) -> None:
         self.times_s += env.step_dt
@@ -119,27 +119,37 @@ class MotionReference(Component):
         return self.library.ended(self.clip_ids, self.times_s)
 
     # -- targets
-    def _refresh(self, env: CeerVectorEnv) -> None:
-        self.frame = self.library.frame(self.clip_ids, self.times_s)
-        self._align(env)
+    def _refresh(self, env: CeerVectorEnv, ids: np.ndarray | None = None) -> None:
+        """Reference frame and anchored targets of every world, or of worlds ``ids`` only."""
+        if ids is None or not hasattr(self, "frame"):
+            self.frame = self.library.frame(self.clip_ids, self.times_s)
+            targets = anchored_targets(env.sim.qpos, self.frame)
+            (self.body_pos_target_w, self.body_quat_target_w,
+             self.body_lin_vel_target_w, self.body_ang_vel_target_w) = targets
+            return
+        fr = self.library.frame(self.clip_ids[ids], self.times_s[ids])
+        for f in dataclasses.fields(fr):
+            getattr(self.frame, f.name)[ids] = getattr(fr, f.name)
+        for full, part in zip((self.body_pos_target_w, self.body_quat_target_w, self.body_lin_vel_target_w,
+                               self.body_ang_vel_target_w), anchored_targets(env.sim.qpos[ids], fr), strict=True):
+            full[ids] = part
 
-    def _align(self, env: CeerVectorEnv) -> None:
-        fr = self.frame
-        robot_pos = env.sim.qpos[:, 0:3]
-        robot_yaw = math_np.yaw_from_quat(env.sim.qpos[:, 3:7])
-        ref_anchor = fr.body_pos_w[:, 0]
-        dyaw = math_np.quat_from_yaw(robot_yaw - math_np.yaw_from_quat(fr.body_quat_w[:, 0]))  # (N, 4)
-        rel = fr.body_pos_w - ref_anchor[:, None, :]
-        b = rel.shape[1]
-        dq = np.repeat(dyaw[:, None, :], b, axis=1)
-        pos = math_np.quat_rotate(dq, rel)
-        pos[..., 0:2] += robot_pos[:, None, 0:2]
-        pos[..., 2] += ref_anchor[:, None, 2]
-        self.body_pos_target_w = pos
-        self.body_quat_target_w = math_np.quat_mul(dq, fr.body_quat_w)
-        self.body_lin_vel_target_w = math_np.quat_rotate(dq, fr.body_lin_vel_w)
-        self.body_ang_vel_target_w = math_np.quat_rotate(dq, fr.body_ang_vel_w)
 
+def anchored_targets(robot_qpos: np.ndarray, fr: MotionFrame) -> tuple[np.ndarray, ...]:
+    """Reference bodies moved so that the reference pelvis sits at the robot's pelvis x, y and
+    yaw (height and tilt stay the reference's): positions, quaternions, linear and angular
+    velocities in the world frame. ``robot_qpos``: (n, 36) for the n worlds of ``fr``."""
+    robot_pos = robot_qpos[:, 0:3]
+    robot_yaw = math_np.yaw_from_quat(robot_qpos[:, 3:7])
+    ref_anchor = fr.body_pos_w[:, 0]
+    dyaw = math_np.quat_from_yaw(robot_yaw - math_np.yaw_from_quat(fr.body_quat_w[:, 0]))  # (n, 4)
+    rel = fr.body_pos_w - ref_anchor[:, None, :]
+    dq = np.repeat(dyaw[:, None, :], rel.shape[1], axis=1)
+    pos = math_np.quat_rotate(dq, rel)
+    pos[..., 0:2] += robot_pos[:, None, 0:2]
+    pos[..., 2] += ref_anchor[:, None, 2]
+    return (pos, math_np.quat_mul(dq, fr.body_quat_w), math_np.quat_rotate(dq, fr.body_lin_vel_w),
+            math_np.quat_rotate(dq, fr.body_ang_vel_w))
 
 def make_motion_reference(**params):
     """Component factory for EnvCfg.components: ``f(env)``."""
