@@ -91,6 +91,42 @@ def test_retargeting_the_robots_own_motion_recovers_it():
     assert np.abs(res.clip.root_pos_w - src.root_pos_w).max() < 0.08
 
 
+def test_human_proportions_become_the_g1s():
+    """A human-like layout of the robot's own motion (pelvis point at hip height, narrower
+    hips, shorter torso, longer forearms) retargets to an upright pelvis at the robot's
+    height, as LAFAN's and OMOMO's clips need."""
+    from ceer_envs import math_np
+    from ceer_envs.motion.procedural import ProceduralGenerator
+
+    kin = G1Kinematics.shared()
+    src = ProceduralGenerator(kin).generate(3.0, seed=3)
+    fk = kin.forward(src.root_pos_w, src.root_quat_w, src.joint_pos, sites=(EE_SITES["left"], EE_SITES["right"]))
+    names = kin.body_names
+    pts = np.stack([fk["body_pos_w"][:, names.index(j)] if j in names else fk["site_pos_w"][j]
+                    for j in G1_AS_HUMAN.joints], axis=1)
+    ix = G1_AS_HUMAN.index
+    mid_hip = (pts[:, ix("left_hip_roll_link")] + pts[:, ix("right_hip_roll_link")]) / 2
+    pts[:, ix("pelvis")] = mid_hip  # a human's pelvis keypoint sits near hip height
+    inward = (pts[:, ix("right_hip_roll_link")] - pts[:, ix("left_hip_roll_link")]) / 0.232  # unit, left to right
+    for side, sign in (("left", 1.0), ("right", -1.0)):
+        for j in ("hip_roll", "knee", "ankle_roll"):  # 4 cm narrower legs
+            pts[:, ix(f"{side}_{j}_link")] += 0.02 * sign * inward
+        for j in (f"{side}_shoulder_roll_link", f"{side}_elbow_link", f"{side}_ee"):
+            pts[:, ix(j), 2] -= 0.05  # a shorter torso
+        pts[:, ix(f"{side}_ee")] += 0.3 * (pts[:, ix(f"{side}_ee")] - pts[:, ix(f"{side}_elbow_link")])  # forearms
+    rt = Retargeter(kin)
+    targets = rt.proportioned_targets(pts, G1_AS_HUMAN)
+    np.testing.assert_allclose(np.linalg.norm(targets[("hips", 0)] - targets[("hips", 1)], axis=1),
+                               2 * rt.g1_hip_half_width_m, atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(targets[("elbows", 0)] - targets[("wrists", 0)], axis=1).mean(),
+                               rt.g1_forearm_m, rtol=0.05)
+    np.testing.assert_allclose(targets["pelvis"][:, 2] - mid_hip[:, 2], rt.g1_pelvis_above_hips[2], atol=0.01)
+    res = rt.retarget(pts, 50.0, G1_AS_HUMAN, name="human-like")
+    tilt = np.degrees(np.arccos(np.clip(-math_np.projected_gravity(res.clip.root_quat_w)[:, 2], -1, 1)))
+    assert np.median(tilt) < 10.0
+    assert np.abs(res.clip.root_pos_w[:, 2] - src.root_pos_w[:, 2]).max() < 0.06
+
+
 def test_cut_into_segments(g1_model):
     from ceer_envs.motion.procedural import ProceduralGenerator
 

@@ -2,12 +2,18 @@
 
 1. Keypoints (T, J, 3), z up, metres, are resampled to 50 Hz, scaled by
    s = G1 leg length / the subject's leg length (hip-knee-ankle, median) and shifted
-   in height so that the subject's standing ankle height is the G1's.
+   in height so that the subject's standing ankle height is the G1's. Then the G1's
+   proportions: each leg moves sideways so that the hips are the G1's hip width apart;
+   the shoulders sit the G1's torso length from the hips and its shoulder width apart,
+   the elbows and hands the G1's upper-arm and forearm (elbow to EE site) lengths along
+   the subject's directions; the pelvis target is the G1's pelvis origin above the hips
+   (13 cm above the hip joints, where a human's pelvis keypoint sits near hip height).
 2. Foot contact clean-up on the targets: a foot is in stance while its ankle is low
    and slow; during each stance its target is pinned to the stance's mean x, y.
 3. Every frame, from the previous solution: position tasks on pelvis, hips, knees,
-   ankles, shoulders, elbows and both EE sites, a heading task on the pelvis (from
-   the hip line), a posture prior and the joint limits.
+   ankles, shoulders, elbows and both EE sites, an orientation task on the pelvis
+   (heading from the hip line, a weak pull to upright), a weak pull to flat feet, a
+   posture prior and the joint limits.
 4. The joint trajectory is smoothed (3-frame moving average, removes IK chatter),
    and the root is lifted where a foot would go below the floor; stance feet are set
    on the floor.
@@ -73,6 +79,7 @@ G1_FRAMES = {
     "shoulders": ("left_shoulder_roll_link", "right_shoulder_roll_link"),
     "elbows": ("left_elbow_link", "right_elbow_link"),
 }
+FOOT_FLAT_COST = 0.5
 TASK_COST = {"hips": 2.0, "knees": 3.0, "ankles": 20.0, "shoulders": 2.0, "elbows": 2.0, "wrists": 5.0}
 
 STANCE_HEIGHT_ABOVE_LOWEST_M = 0.04
@@ -126,6 +133,15 @@ def pin_stance(targets: np.ndarray, stance: np.ndarray) -> np.ndarray:
     return out
 
 
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-9)
+
+
+def _rescaled(v: np.ndarray, length_m: float) -> np.ndarray:
+    """Vectors (T, 3) scaled by one factor so that their median length is ``length_m``."""
+    return v * (length_m / max(float(np.median(np.linalg.norm(v, axis=-1))), 1e-9))
+
+
 class Retargeter:
     def __init__(self, kinematics: G1Kinematics | None = None, iterations: int = 4) -> None:
         self.kin = kinematics or G1Kinematics.shared()
@@ -141,6 +157,26 @@ class Retargeter:
             np.linalg.norm(p[names.index(f"{s}_knee_link")] - p[names.index(f"{s}_hip_roll_link")])
             + np.linalg.norm(p[names.index(f"{s}_ankle_roll_link")] - p[names.index(f"{s}_knee_link")])
             for s in SIDES]))
+        site = {s: fk_site for s, fk_site in zip(SIDES, self.kin.forward(
+            self.stand_q[None, :3], self.stand_q[None, 3:7], self.stand_q[None, 7:],
+            sites=(EE_SITES["left"], EE_SITES["right"]))["site_pos_w"].values(), strict=True)}
+        at = {f"{s}_{b}": p[names.index(f"{s}_{b}_link")]
+              for s in SIDES for b in ("hip_roll", "shoulder_roll", "elbow")}
+        mid_hip = (at["left_hip_roll"] + at["right_hip_roll"]) / 2
+        mid_shoulder = (at["left_shoulder_roll"] + at["right_shoulder_roll"]) / 2
+        # the stand pose's pelvis is upright and faces +x: offsets in the pelvis frame = world offsets
+        self.g1_pelvis_above_hips = p[names.index("pelvis")] - mid_hip
+        """Pelvis origin minus the hip-roll frames' midpoint, pelvis frame (m)."""
+        self.g1_hip_half_width_m = float(np.linalg.norm(at["left_hip_roll"] - at["right_hip_roll"]) / 2)
+        self.g1_torso_m = float(np.linalg.norm(mid_shoulder - mid_hip))
+        self.g1_shoulder_half_width_m = float(
+            np.linalg.norm(at["left_shoulder_roll"] - at["right_shoulder_roll"]) / 2)
+        self.g1_upper_arm_m = float(np.mean([np.linalg.norm(at[f"{s}_elbow"] - at[f"{s}_shoulder_roll"])
+                                             for s in SIDES]))
+        self.g1_foot_flat_quat = fk["body_quat_w"][0][names.index("left_ankle_roll_link")]
+        """Orientation of a flat foot's ankle-roll frame at heading 0 (the stand pose's)."""
+        self.g1_forearm_m = float(np.mean([np.linalg.norm(site[s][0] - at[f"{s}_elbow"]) for s in SIDES]))
+        """Elbow frame to EE site (m): a human wrist keypoint drives the EE site."""
 
     def retarget(self, points: np.ndarray, fps: float, skeleton: Skeleton, name: str = "") -> RetargetResult:
         """Retarget keypoints (T, J, 3) in metres with z up."""
@@ -154,10 +190,7 @@ class Retargeter:
         dt = 1.0 / FPS
         ankles = pts[:, [sk.index(a) for a in sk.ankles]]
         stance = stance_masks(ankles, dt)
-        targets = {"pelvis": pts[:, sk.index(sk.pelvis)]}
-        for group in ("hips", "knees", "ankles", "shoulders", "elbows", "wrists"):
-            for k, joint in enumerate(getattr(sk, group)):
-                targets[(group, k)] = pts[:, sk.index(joint)]
+        targets = self.proportioned_targets(pts, sk)
         for k in range(2):
             targets[("ankles", k)] = pin_stance(targets[("ankles", k)], stance[:, k])
         hip_line = targets[("hips", 0)] - targets[("hips", 1)]
@@ -167,13 +200,41 @@ class Retargeter:
         clip = self.kin.clip_from_root_and_joints(FPS, q[:, :3], q[:, 3:7], q[:, 7:], name=name)
         return RetargetResult(clip, scale, self._keypoint_error_cm(clip, targets))
 
+    def proportioned_targets(self, pts: np.ndarray, sk: Skeleton) -> dict:
+        """Targets of the G1 frames from scaled keypoints (T, J, 3), in the G1's proportions
+        (module docstring, step 1). Keys: ``"pelvis"`` and ``(group, side)``."""
+        at = lambda name: pts[:, sk.index(name)]  # noqa: E731
+        hips = [at(h) for h in sk.hips]
+        mid_hip = (hips[0] + hips[1]) / 2
+        lateral = _unit(hips[0] - hips[1])  # towards the left hip
+        up = np.broadcast_to([0.0, 0.0, 1.0], lateral.shape)
+        forward = _unit(np.cross(lateral, up))
+        upright = np.stack([forward, lateral, np.cross(forward, lateral)], axis=-1)  # columns: pelvis x, y, z
+        targets = {"pelvis": mid_hip + upright @ self.g1_pelvis_above_hips}
+        for k, side in enumerate((1.0, -1.0)):
+            shift = mid_hip + side * self.g1_hip_half_width_m * lateral - hips[k]
+            for group in ("hips", "knees", "ankles"):
+                targets[(group, k)] = at(getattr(sk, group)[k]) + shift
+        shoulders = [at(s) for s in sk.shoulders]
+        mid_shoulder = (shoulders[0] + shoulders[1]) / 2
+        mid_shoulder_g1 = mid_hip + _rescaled(mid_shoulder - mid_hip, self.g1_torso_m)
+        across = _unit(shoulders[0] - shoulders[1])
+        for k, side in enumerate((1.0, -1.0)):
+            shoulder = mid_shoulder_g1 + side * self.g1_shoulder_half_width_m * across
+            elbow = shoulder + _rescaled(at(sk.elbows[k]) - shoulders[k], self.g1_upper_arm_m)
+            hand = elbow + _rescaled(at(sk.wrists[k]) - at(sk.elbows[k]), self.g1_forearm_m)
+            targets[("shoulders", k)], targets[("elbows", k)], targets[("wrists", k)] = shoulder, elbow, hand
+        return targets
+
     def _frame_tasks(self):
-        tasks = {"pelvis": mink.FrameTask("pelvis", "body", position_cost=5.0, orientation_cost=[0.0, 0.0, 2.0],
+        tasks = {"pelvis": mink.FrameTask("pelvis", "body", position_cost=2.0, orientation_cost=[0.3, 0.3, 2.0],
                                           lm_damping=1.0)}
         for group, frames in G1_FRAMES.items():
             for k, frame in enumerate(frames):
+                # feet: a weak pull to flat (roll, pitch), heading free
+                rot_cost = [FOOT_FLAT_COST, FOOT_FLAT_COST, 0.0] if group == "ankles" else 0.0
                 tasks[(group, k)] = mink.FrameTask(frame, "body", position_cost=TASK_COST[group],
-                                                   orientation_cost=0.0, lm_damping=1.0)
+                                                   orientation_cost=rot_cost, lm_damping=1.0)
         for k, side in enumerate(SIDES):
             tasks[("wrists", k)] = mink.FrameTask(EE_SITES[side], "site", position_cost=TASK_COST["wrists"],
                                                   orientation_cost=0.0, lm_damping=1.0)
@@ -191,8 +252,14 @@ class Retargeter:
         limits = [mink.ConfigurationLimit(self.model)]
         out = np.empty((len(yaw), self.model.nq))
         for t in range(len(yaw)):
-            for key, task in tasks.items():
-                rot = mink.SO3(math_np.quat_from_yaw(yaw[t])) if key == "pelvis" else mink.SO3.identity()
+            heading = math_np.quat_from_yaw(yaw[t])
+            for key, task in tasks.items():  # pelvis upright, feet flat, at the heading of the hip line
+                if key == "pelvis":
+                    rot = mink.SO3(heading)
+                elif key[0] == "ankles":
+                    rot = mink.SO3(math_np.quat_mul(heading, self.g1_foot_flat_quat))
+                else:
+                    rot = mink.SO3.identity()
                 task.set_target(mink.SE3.from_rotation_and_translation(rot, targets[key][t]))
             for _ in range(self.iterations * (10 if t == 0 else 1)):
                 vel = mink.solve_ik(cfg, [*tasks.values(), posture], dt := 1.0 / FPS, "daqp", damping=0.1,
