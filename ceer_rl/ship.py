@@ -41,7 +41,15 @@ def _copy_atomic(src: Path, dst: Path) -> None:
     os.replace(tmp, dst)
 
 
-def ship(run: Path, out: Path, evals: list[Path], every: int = 50) -> dict:
+def _write_text_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path | None = None) -> dict:
+    """Copy the run's latest checkpoint and config to ``out`` with CARD.md and card.json;
+    ``notes``: a markdown file put into the card under its header (the run's history, status)."""
     ckpt = latest_checkpoint(run)
     if ckpt is None:
         raise FileNotFoundError(f"{run}: no model_<it>.pt")
@@ -74,7 +82,7 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50) -> dict:
         "reproduce": f"ceer-train stage={cfg.stage.name} run_name={cfg.run_name} max_iterations={iterations}",
         "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
     }
-    (out / "card.json").write_text(json.dumps(card, indent=1))
+    _write_text_atomic(out / "card.json", json.dumps(card, indent=1))
     lines = [
         f"# {cfg.stage.name} checkpoint ({cfg.stage.task})", "",
         f"- iterations: {iterations} ({card['env_steps']:,} env steps, {steps_per_it:,} per iteration)",
@@ -82,6 +90,10 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50) -> dict:
         f"- machine: {card['machine']}", f"- shipped: {card['shipped']} from `{ckpt}`",
         "- config: `config.yaml` beside this card (the run's resolved Hydra config)",
         f"- reproduce: `{card['reproduce']}`", f"- continue training: `{card['continue']}`", "",
+    ]
+    if notes is not None:
+        lines += [Path(notes).read_text().strip(), ""]
+    lines += [
         "## Learning curve", "", "| iteration | wall s | env steps | mean episode length | mean reward |",
         "|---:|---:|---:|---:|---:|",
     ]
@@ -90,7 +102,7 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50) -> dict:
     for r in results:
         lines += ["", f"## Evaluation: `ceer-eval tracking --pushes {r['pushes']}` ({r['episodes']} episodes, "
                   f"seed {r['seed']})", "", markdown_table(r)]
-    (out / "CARD.md").write_text("\n".join(lines) + "\n")
+    _write_text_atomic(out / "CARD.md", "\n".join(lines) + "\n")
     return card
 
 
@@ -101,8 +113,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--eval", type=Path, nargs="*", default=[], help="results.json files of ceer-eval")
     parser.add_argument("--every", type=int, default=50, help="learning-curve rows every N iterations")
+    parser.add_argument("--notes", type=Path, help="markdown put into CARD.md (history, status)")
     args = parser.parse_args(argv)
-    card = ship(args.run, args.out, args.eval, args.every)
+    card = ship(args.run, args.out, args.eval, args.every, args.notes)
     print(f"shipped {card['checkpoint']} -> {args.out} ({card['iterations']} iterations)")
 
 
