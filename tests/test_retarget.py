@@ -183,3 +183,25 @@ def test_amass_bad_clip_names_key(tmp_path):
              mocap_framerate=np.array(60.0))
     with pytest.raises(MotionFormatError, match="'poses'.*>= 9"):
         amass_joint_positions(tmp_path / "bad.npz", model)
+
+
+def test_an_unusable_source_file_is_read_once(tmp_path, monkeypatch):
+    from ceer_envs.motion import human_sources as hs
+
+    raw = tmp_path / "raw"
+    raw.mkdir()
+    (raw / "other_skeleton.bvh").write_text("HIERARCHY\n")
+    calls = []
+
+    def reader(path):
+        calls.append(path)
+        raise ValueError(f"{path.name}: not the LAFAN1 skeleton")
+
+    monkeypatch.setattr(hs.assets, "fetch", lambda archive, force=False: raw)
+    src = hs.HumanSource("fake", archive=None, license="MIT", pattern="*.bvh", reader=reader, skeleton=None)
+    out = tmp_path / "out"
+    assert hs.retarget_source(src, out, retargeter=object()) == []
+    assert hs.retarget_source(src, out, retargeter=object()) == []
+    assert len(calls) == 1 and "not the LAFAN1 skeleton" in (out / "other_skeleton.skipped").read_text()
+    hs.retarget_source(src, out, force=True, retargeter=object())
+    assert len(calls) == 2

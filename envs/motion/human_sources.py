@@ -122,12 +122,15 @@ def retarget_source(src: HumanSource, out_dir: Path, force: bool = False,
     for path in sorted(raw.glob(src.pattern)):
         stem = path.stem.split("_joint_positions")[0]
         done = sorted(out_dir.glob(f"{stem}_[0-9][0-9].npz"))
-        if done and not force:
+        skipped = out_dir / f"{stem}.skipped"  # why an unusable file was skipped, so it is read once
+        if (done or skipped.exists()) and not force:
             continue
         try:
             points, fps = src.reader(path)
         except ValueError as exc:  # e.g. a BVH of another skeleton
             print(f"[ceer-motions] {src.name}: skipped {exc}", file=sys.stderr)
+            out_dir.mkdir(parents=True, exist_ok=True)
+            skipped.write_text(f"{exc}\n")
             continue
         res = rt.retarget(points, fps, src.skeleton, name=stem)
         res.clip.extras.update({"category": np.array(src.name), "scene": np.array(src.scene),
