@@ -37,7 +37,8 @@ class Component:
     Hooks, called for every world at once: ``reset(env, ids)`` after the state of
     worlds ``ids`` was reset; ``pre_physics(env)`` after the actions became targets and
     before the substeps; ``post_physics(env)`` after the substeps, before terminations,
-    rewards and observations. Terms reach a component as ``env.components[name]``.
+    rewards and observations; ``log(env)``: scalars for ``info["log"]`` each step. Terms
+    reach a component as ``env.components[name]``.
     """
 
     def reset(self, env, ids) -> None:  # noqa: B027 (hooks are optional)
@@ -48,6 +49,9 @@ class Component:
 
     def post_physics(self, env) -> None:  # noqa: B027
         pass
+
+    def log(self, env) -> dict[str, float]:
+        return {}
 
 
 @dataclass(frozen=True)

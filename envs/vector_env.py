@@ -161,6 +161,8 @@ class CeerVectorEnv(VectorEnv):
         log["Metrics/unstable_worlds"] = float(n_unstable)
         for name, metric in self.cfg.metrics.items():
             log[f"Metrics/{name}"] = float(np.mean(metric(self)))
+        for comp in self.components.values():
+            log.update(comp.log(self))
         info["log"] = log
         info["reward_terms"] = self.rewards.step_terms
         info["unstable"] = self.unstable.copy()

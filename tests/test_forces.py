@@ -122,3 +122,12 @@ def test_reset_refreshes_only_its_worlds_and_matches_a_full_refresh():
     m._refresh(env)  # every world
     for p, f in zip(partial, arrays(), strict=True):
         np.testing.assert_allclose(p, f, atol=1e-12)
+
+
+def test_training_logs_the_failure_rate_per_motion_source():
+    env = make_vec_env("CEER/G1Track-v0", num_envs=4, seed=0, nthread=1)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros((4, env.single_action_space.shape[0]), dtype=np.float32))
+    keys = {k for k in info["log"] if k.startswith("Motion/failure_rate/")}
+    assert {"Motion/failure_rate/procedural", "Motion/failure_rate/lafan_bvh"} <= keys
+    assert all(0.0 <= info["log"][k] <= 1.0 for k in keys)

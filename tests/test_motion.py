@@ -179,3 +179,18 @@ def test_adaptive_sampling_prefers_failing_bins(kin):
     p = lib.bin_probabilities()
     assert p.sum() == pytest.approx(1.0)
     assert p[7] == pytest.approx(0.8 + 0.02, abs=1e-6) and p[0] == pytest.approx(0.02)
+
+
+def test_failure_rate_by_group(kin):
+    from ceer_envs.motion.library import MotionLibrary
+
+    lib = MotionLibrary([_standing_clip(kin, frames=51), _standing_clip(kin, frames=26)], bin_s=0.1,
+                        groups=["walks", "reaches"])
+    assert len(lib.bin_clip) == 15  # 10 + 5 bins
+    ids = np.zeros(4, int)
+    starts = np.array([0.05, 0.15, 0.25, 0.35])  # bins 0-3 of the first clip
+    lib.update_failures(ids, starts, np.array([True, True, False, False]))
+    # EMA 0.1: bins 0 and 1 at 0.1, the other 8 at 0 -> 0.2 / 10
+    assert lib.failure_rate_by_group() == pytest.approx({"walks": 0.02, "reaches": 0.0})
+    with pytest.raises(ValueError, match="groups"):
+        MotionLibrary([_standing_clip(kin, frames=11)], groups=["a", "b"])

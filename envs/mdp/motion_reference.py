@@ -118,6 +118,12 @@ class MotionReference(Component):
     def ended(self) -> np.ndarray:
         return self.library.ended(self.clip_ids, self.times_s)
 
+    def log(self, env: CeerVectorEnv) -> dict[str, float]:
+        """Training: the adaptive bins' failure rate per clip folder (motion source)."""
+        if self.playlist is not None:
+            return {}
+        return {f"Motion/failure_rate/{g or 'clips'}": v for g, v in self.library.failure_rate_by_group().items()}
+
     # -- targets
     def _refresh(self, env: CeerVectorEnv, ids: np.ndarray | None = None) -> None:
         """Reference frame and anchored targets of every world, or of worlds ``ids`` only."""

@@ -33,7 +33,9 @@ class MotionFrame:
 
 class MotionLibrary:
     def __init__(self, clips: list[MotionClip], bin_s: float = 1.0, uniform_ratio: float = 0.1,
-                 failure_ema: float = 0.1) -> None:
+                 failure_ema: float = 0.1, groups: list[str] | None = None) -> None:
+        """``groups``: a label per clip (``from_paths``: its folder, e.g. the source) for
+        :meth:`failure_rate_by_group`."""
         if not clips:
             raise ValueError("MotionLibrary needs at least one clip")
         self.fps = clips[0].fps
@@ -44,6 +46,9 @@ class MotionLibrary:
                                  f"({self.fps} fps); resample it with G1Kinematics.resample")
         clips = [c.in_joint_order() for c in clips]
         self.names = [c.name for c in clips]
+        self.groups = list(groups) if groups is not None else [""] * len(clips)
+        if len(self.groups) != len(clips):
+            raise ValueError(f"groups: {len(self.groups)} labels for {len(clips)} clips")
         self.lengths = np.array([c.num_frames for c in clips])
         self.starts = np.concatenate(([0], np.cumsum(self.lengths)[:-1]))
         self.durations_s = (self.lengths - 1) / self.fps
@@ -66,7 +71,14 @@ class MotionLibrary:
             files.extend(sorted(p.rglob("*.npz")) if p.is_dir() else [p])
         if not files:
             raise FileNotFoundError(f"no .npz clips in {[str(p) for p in paths]}")
-        return cls([load_motion(f) for f in files], **kwargs)
+        return cls([load_motion(f) for f in files], groups=[f.parent.name for f in files], **kwargs)
+
+    def failure_rate_by_group(self) -> dict[str, float]:
+        """Mean of the bins' failure-rate averages per clip group (every bin of 1 s counts once)."""
+        names = list(dict.fromkeys(self.groups))
+        code = np.array([names.index(g) for g in self.groups])[self.bin_clip]
+        sums = np.bincount(code, weights=self.bin_failure_rate, minlength=len(names))
+        return {g: float(sums[k] / np.count_nonzero(code == k)) for k, g in enumerate(names)}
 
     @property
     def num_clips(self) -> int:
