@@ -31,9 +31,15 @@ def make_env(cfg: DictConfig, num_envs: int | None = None, seed: int | None = No
     )
 
 
+MIRROR_AUGMENTATION = "ceer_rl.rsl_adapter:mirror_augmentation"
+
+
 def runner_cfg(cfg: DictConfig) -> dict[str, Any]:
     """rsl-rl's train config from ``cfg.algo`` (plus the run name and seed)."""
     out = to_dict(cfg.algo)
     out["run_name"] = cfg.run_name
     out["seed"] = int(cfg.seed)
+    if cfg.get("symmetry", False):  # left-right mirrored copies of every minibatch (ceer_envs.mirror)
+        out["algorithm"]["symmetry_cfg"] = {"use_data_augmentation": True, "use_mirror_loss": False,
+                                            "mirror_loss_coeff": 0.0, "data_augmentation_func": MIRROR_AUGMENTATION}
     return out

@@ -15,6 +15,7 @@ from __future__ import annotations
 import copy
 import os
 import re
+import weakref
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,7 @@ from rsl_rl.env import VecEnv
 from rsl_rl.runners import OnPolicyRunner
 from tensordict import TensorDict
 
+from ceer_envs.mirror import action_mirror
 from ceer_envs.vector_env import CeerVectorEnv
 
 CHECKPOINT_PATTERN = re.compile(r"^model_(\d+)\.pt$")
@@ -73,6 +75,30 @@ class RslVecEnv(VecEnv):
         dones = torch.from_numpy((env.terminated | env.truncated).astype(np.float32))
         extras = {"time_outs": torch.from_numpy(env.truncated.astype(np.float32)), "log": info["log"]}
         return self._obs(), rewards, dones, extras
+
+
+def mirror_augmentation(env: RslVecEnv, obs: TensorDict | None = None,
+                        actions: torch.Tensor | None = None) -> tuple[TensorDict | None, torch.Tensor | None]:
+    """rsl-rl's symmetry ``data_augmentation_func``: the batch followed by its left-right
+    mirror image (``ceer_envs.mirror``), observations group by group and actions."""
+    groups, act = _torch_mirrors(env.env)
+    obs_aug = None
+    if obs is not None:
+        obs_aug = TensorDict({k: torch.cat((v, v[..., groups[k][0]] * groups[k][1])) for k, v in obs.items()},
+                             batch_size=[2 * obs.batch_size[0]], device=obs.device)
+    act_aug = None if actions is None else torch.cat((actions, actions[..., act[0]] * act[1]))
+    return obs_aug, act_aug
+
+
+_MIRRORS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""env -> ({group: (perm, sign)}, (perm, sign) of the actions) as tensors."""
+
+
+def _torch_mirrors(env: CeerVectorEnv):
+    if env not in _MIRRORS:
+        as_torch = lambda m: (torch.from_numpy(m[0]), torch.from_numpy(m[1]))  # noqa: E731
+        _MIRRORS[env] = ({k: as_torch(g.mirror()) for k, g in env.obs_groups.items()}, as_torch(action_mirror()))
+    return _MIRRORS[env]
 
 
 def _atomic_torch_save(obj: Any, path: Path) -> None:

@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ceer_envs.mirror import group_mirror
+
 if TYPE_CHECKING:
     from ceer_envs.vector_env import CeerVectorEnv
 
@@ -42,6 +44,8 @@ class ObsTerm:
     scale: float = 1.0
     noise_std: float = 0.0
     """Std of Gaussian noise added when the env is built with ``obs_noise=True``."""
+    mirror: Callable[[int], tuple[np.ndarray, np.ndarray]] | None = None
+    """Left-right mirror of one value of the term (``ceer_envs.mirror``: vectors, joints ...)."""
 
 
 @dataclass(frozen=True)
@@ -125,16 +129,23 @@ class ObservationGroup:
         self.terms = dict(terms)
         self.histories: dict[str, np.ndarray] = {}
         self.slices: dict[str, slice] = {}
+        self.widths: dict[str, int] = {}
+        """Values per term and history step."""
         start = 0
         for tname, term in self.terms.items():
             sample = np.asarray(term.func(env, **term.params))
             width = int(np.prod(sample.shape[1:])) if sample.ndim > 1 else 1
             self.histories[tname] = np.zeros((env.num_envs, term.history, width), dtype=np.float32)
             self.slices[tname] = slice(start, start + term.history * width)
+            self.widths[tname] = width
             start += term.history * width
         self.dim = start
         self.buffer = np.zeros((env.num_envs, self.dim), dtype=np.float32)
         """Concatenated observation, updated in place by :meth:`compute`. Shape: (num_envs, dim)"""
+
+    def mirror(self) -> tuple[np.ndarray, np.ndarray]:
+        """(perm, sign) of the group's left-right mirror (``ceer_envs.mirror``)."""
+        return group_mirror(self.terms, self.widths, self.name)
 
     def compute(self, env: CeerVectorEnv, reset_ids: np.ndarray | None = None) -> np.ndarray:
         """Evaluate the terms; ``reset_ids`` have their histories filled with the new value."""

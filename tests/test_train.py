@@ -74,3 +74,30 @@ def test_ppo_update_runs_on_learner_threads_and_restores_the_rollout_count():
         assert seen == [2] and torch.get_num_threads() == 1
     finally:
         torch.set_num_threads(previous)
+
+
+def test_symmetry_augmentation_appends_the_mirrored_batch():
+    from tensordict import TensorDict
+
+    from ceer_envs import mirror
+    from ceer_rl.rsl_adapter import mirror_augmentation
+
+    env = RslVecEnv(make_vec_env("CEER/G1Stand-v0", num_envs=3, seed=0, nthread=1))
+    obs = env.get_observations()
+    actions = torch.randn(3, env.num_actions)
+    obs_aug, act_aug = mirror_augmentation(env, obs, actions)
+    assert isinstance(obs_aug, TensorDict) and obs_aug.batch_size[0] == 6
+    for k, group in env.env.obs_groups.items():
+        torch.testing.assert_close(obs_aug[k][:3], obs[k])
+        expected = mirror.apply(obs[k].numpy(), group.mirror())
+        torch.testing.assert_close(obs_aug[k][3:], torch.from_numpy(expected))
+    torch.testing.assert_close(act_aug[3:], torch.from_numpy(mirror.apply(actions.numpy(), mirror.action_mirror())))
+    assert mirror_augmentation(env, None, actions)[0] is None
+
+
+def test_training_with_symmetry_runs(tmp_path):
+    run = tmp_path / "sym"
+    proc = _train(run, 1, "symmetry=true")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "symmetry: true" in (run / "config.yaml").read_text()
+    assert "Mean symmetry loss" in proc.stdout  # rsl-rl's Symmetry extension ran in the update

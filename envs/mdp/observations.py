@@ -54,6 +54,6 @@ def actuator_target(env: CeerVectorEnv) -> np.ndarray:
     return env.sim.ctrl - env.default_joint_pos
 
 
-def push_velocity(env: CeerVectorEnv) -> np.ndarray:
-    """The last velocity kick given to the pelvis (world frame, m/s), decaying each step."""
-    return env.push_vel_w
+def push_velocity_h(env: CeerVectorEnv) -> np.ndarray:
+    """The last velocity kick given to the pelvis (heading frame, m/s), decaying each step."""
+    return state.to_heading(env, env.push_vel_w)

@@ -69,3 +69,15 @@ def body_lin_vel_w(env: CeerVectorEnv) -> np.ndarray:
     c = env.sim.subtree_com[:, root]
     w = env.sim.cvel[:, 1:, 0:3]
     return env.sim.cvel[:, 1:, 3:6] + math_np.cross(w, env.sim.xpos[:, 1:] - c)
+
+
+def heading_quat_w(env: CeerVectorEnv) -> np.ndarray:
+    """Yaw-only quaternion of the pelvis (the heading frame). Shape: (N, 4)"""
+    return math_np.quat_from_yaw(math_np.yaw_from_quat(root_quat_w(env)))
+
+
+def to_heading(env: CeerVectorEnv, v_w: np.ndarray) -> np.ndarray:
+    """World vectors (N, ..., 3) in the robot's heading frame."""
+    h = heading_quat_w(env)
+    h = h.reshape(h.shape[0], *([1] * (v_w.ndim - 2)), 4)
+    return math_np.quat_rotate_inverse(np.broadcast_to(h, v_w.shape[:-1] + (4,)), v_w)

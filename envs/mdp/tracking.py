@@ -32,17 +32,6 @@ def _ids(env: CeerVectorEnv, names: tuple[str, ...]) -> np.ndarray:
     return np.array([env.model.body(n).id - 1 for n in names])
 
 
-def _heading(env: CeerVectorEnv) -> np.ndarray:
-    return math_np.quat_from_yaw(math_np.yaw_from_quat(state.root_quat_w(env)))
-
-
-def _to_heading(env: CeerVectorEnv, v_w: np.ndarray) -> np.ndarray:
-    """World vectors (N, ..., 3) in the robot's heading frame."""
-    h = _heading(env)
-    h = h.reshape(h.shape[0], *([1] * (v_w.ndim - 2)), 4)
-    return math_np.quat_rotate_inverse(np.broadcast_to(h, v_w.shape[:-1] + (4,)), v_w)
-
-
 # --------------------------------------------------------------------- observations
 def ref_joint_pos(env: CeerVectorEnv) -> np.ndarray:
     """Reference joint positions relative to the default pose (rad). Shape: (N, 29)"""
@@ -56,7 +45,7 @@ def ref_joint_vel(env: CeerVectorEnv) -> np.ndarray:
 def anchor_pos_error_h(env: CeerVectorEnv) -> np.ndarray:
     """Reference pelvis minus robot pelvis, heading frame (m). Shape: (N, 3)"""
     m = env.components["motion"]
-    return _to_heading(env, m.body_pos_target_w[:, 0] - state.root_pos_w(env))
+    return state.to_heading(env, m.body_pos_target_w[:, 0] - state.root_pos_w(env))
 
 
 def anchor_rot_error(env: CeerVectorEnv) -> np.ndarray:
@@ -68,24 +57,24 @@ def anchor_rot_error(env: CeerVectorEnv) -> np.ndarray:
 
 def external_force_h(env: CeerVectorEnv) -> np.ndarray:
     """f_ext at (left hand, right hand, torso), heading frame (N). Shape: (N, 9)"""
-    return _to_heading(env, env.components["forces"].force_w).reshape(env.num_envs, -1)
+    return state.to_heading(env, env.components["forces"].force_w).reshape(env.num_envs, -1)
 
 
 def impedance_pos_h(env: CeerVectorEnv) -> np.ndarray:
     """x_imp of the three points relative to the pelvis, heading frame (m). Shape: (N, 9)"""
     f = env.components["forces"]
-    return _to_heading(env, f.x_imp_w - state.root_pos_w(env)[:, None]).reshape(env.num_envs, -1)
+    return state.to_heading(env, f.x_imp_w - state.root_pos_w(env)[:, None]).reshape(env.num_envs, -1)
 
 
 def impedance_vel_h(env: CeerVectorEnv) -> np.ndarray:
     f = env.components["forces"]
-    return _to_heading(env, f.v_imp_w).reshape(env.num_envs, -1)
+    return state.to_heading(env, f.v_imp_w).reshape(env.num_envs, -1)
 
 
 def ee_pos_error_h(env: CeerVectorEnv) -> np.ndarray:
     """x_imp minus the robot's point, heading frame (m). Shape: (N, 9)"""
     f = env.components["forces"]
-    return _to_heading(env, f.x_imp_w - f.point_pos_w(env)).reshape(env.num_envs, -1)
+    return state.to_heading(env, f.x_imp_w - f.point_pos_w(env)).reshape(env.num_envs, -1)
 
 
 def command_ee(env: CeerVectorEnv) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ceer_envs import mirror as mir
 from ceer_envs.env_cfg import EnvCfg, IntervalEvent
 from ceer_envs.mdp import events
 from ceer_envs.mdp import observations as obs
@@ -22,11 +23,11 @@ def make_stand_cfg(
     """The standing task. Push pushes the pelvis by up to ``push_speed_m_s`` in x and y."""
     proprio = proprio_group(joint_pos_history, action_history)
     privileged = {
-        "root_lin_vel_b": ObsTerm(obs.root_lin_vel_b),
-        "root_height": ObsTerm(obs.root_height),
-        "joint_vel": ObsTerm(obs.joint_vel, scale=0.05),
-        "actuator_torque": ObsTerm(obs.actuator_torque, scale=0.02),
-        "push_velocity": ObsTerm(obs.push_velocity),
+        "root_lin_vel_b": ObsTerm(obs.root_lin_vel_b, mirror=mir.vectors),
+        "root_height": ObsTerm(obs.root_height, mirror=mir.identity),
+        "joint_vel": ObsTerm(obs.joint_vel, scale=0.05, mirror=mir.joints),
+        "actuator_torque": ObsTerm(obs.actuator_torque, scale=0.02, mirror=mir.joints),
+        "push_velocity": ObsTerm(obs.push_velocity_h, mirror=mir.vectors),
     }
     rewards = {
         "alive": Term(rew.alive, weight=2.0),

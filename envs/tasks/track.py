@@ -6,13 +6,14 @@ hands and the torso, yielding to them as the impedance law says.
 
 from __future__ import annotations
 
+from ceer_envs import mirror as mir
 from ceer_envs.env_cfg import EnvCfg, IntervalEvent
 from ceer_envs.mdp import events
 from ceer_envs.mdp import observations as obs
 from ceer_envs.mdp import rewards as rew
 from ceer_envs.mdp import terminations as term
 from ceer_envs.mdp import tracking as trk
-from ceer_envs.mdp.forces import ForceCfg, make_spring_forces
+from ceer_envs.mdp.forces import POINT_NAMES, ForceCfg, make_spring_forces
 from ceer_envs.mdp.motion_reference import make_motion_reference
 from ceer_envs.mdp.randomization import RandomizationCfg, make_randomization
 from ceer_envs.tasks.common import proprio_group
@@ -45,23 +46,24 @@ def make_track_cfg(
     """
     proprio = proprio_group(joint_pos_history, action_history)
     ref_joints = {
-        "ref_joint_pos": ObsTerm(trk.ref_joint_pos),
-        "ref_joint_vel": ObsTerm(trk.ref_joint_vel, scale=0.05),
+        "ref_joint_pos": ObsTerm(trk.ref_joint_pos, mirror=mir.joints),
+        "ref_joint_vel": ObsTerm(trk.ref_joint_vel, scale=0.05, mirror=mir.joints),
     }
+    points = mir.point_vectors(POINT_NAMES)
     privileged = {
-        "external_force": ObsTerm(trk.external_force_h, scale=1.0 / 30.0),
-        "impedance_pos": ObsTerm(trk.impedance_pos_h),
-        "impedance_vel": ObsTerm(trk.impedance_vel_h, scale=0.5),
-        "ee_pos_error": ObsTerm(trk.ee_pos_error_h),
-        "anchor_pos_error": ObsTerm(trk.anchor_pos_error_h),
-        "anchor_rot_error": ObsTerm(trk.anchor_rot_error),
-        "root_lin_vel_b": ObsTerm(obs.root_lin_vel_b),
-        "root_height": ObsTerm(obs.root_height),
-        "joint_vel": ObsTerm(obs.joint_vel, scale=0.05),
-        "actuator_target": ObsTerm(obs.actuator_target),
-        "actuator_torque": ObsTerm(obs.actuator_torque, scale=0.02),
+        "external_force": ObsTerm(trk.external_force_h, scale=1.0 / 30.0, mirror=points),
+        "impedance_pos": ObsTerm(trk.impedance_pos_h, mirror=points),
+        "impedance_vel": ObsTerm(trk.impedance_vel_h, scale=0.5, mirror=points),
+        "ee_pos_error": ObsTerm(trk.ee_pos_error_h, mirror=points),
+        "anchor_pos_error": ObsTerm(trk.anchor_pos_error_h, mirror=mir.vectors),
+        "anchor_rot_error": ObsTerm(trk.anchor_rot_error, mirror=mir.pseudovectors),
+        "root_lin_vel_b": ObsTerm(obs.root_lin_vel_b, mirror=mir.vectors),
+        "root_height": ObsTerm(obs.root_height, mirror=mir.identity),
+        "joint_vel": ObsTerm(obs.joint_vel, scale=0.05, mirror=mir.joints),
+        "actuator_target": ObsTerm(obs.actuator_target, mirror=mir.joints),
+        "actuator_torque": ObsTerm(obs.actuator_torque, scale=0.02, mirror=mir.joints),
     }
-    command = {"command_ee": ObsTerm(trk.command_ee)}
+    command = {"command_ee": ObsTerm(trk.command_ee, mirror=mir.ee_root_command)}
     rewards = {
         "ee_impedance": Term(trk.ee_impedance_exp, weight=1.0, params={"sigma_m": 0.1}),
         "force_excess": Term(trk.force_excess, weight=-0.05, params={"safe_n": 20.0}),
