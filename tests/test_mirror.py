@@ -96,3 +96,72 @@ def test_mirrored_world_observes_the_mirrored_observations():
     for name, group in env.obs_groups.items():
         x = group.buffer
         np.testing.assert_allclose(x[1], mirror.apply(x[0], group.mirror()), atol=2e-3, err_msg=name)
+
+
+def test_a_mirrored_clip_is_what_the_mirrored_joints_give():
+    """Forward kinematics of the mirrored root and joints reproduces the mirrored bodies."""
+    from ceer_envs.motion import G1Kinematics
+    from ceer_envs.motion.mirror import mirror_clip
+    from ceer_envs.motion.procedural import ProceduralGenerator
+
+    kin = G1Kinematics.shared()
+    clip = ProceduralGenerator(kin).generate(2.0, seed=5)  # reaches with one hand: not symmetric
+    m = mirror_clip(clip)
+    assert m.name.endswith("_mirrored") and not np.allclose(m.joint_pos, clip.joint_pos)
+    fk = kin.forward(m.root_pos_w, m.root_quat_w, m.joint_pos)
+    np.testing.assert_allclose(fk["body_pos_w"], m.body_pos_w, atol=2e-5)
+    dots = np.abs(np.sum(fk["body_quat_w"] * m.body_quat_w, axis=-1))
+    np.testing.assert_allclose(dots, 1.0, atol=1e-5)
+    back = mirror_clip(m)
+    np.testing.assert_allclose(back.body_pos_w, clip.body_pos_w, atol=1e-12)
+    np.testing.assert_allclose(back.joint_pos, clip.joint_pos, atol=1e-12)
+
+
+def test_tracking_observations_of_a_mirrored_world_on_the_mirrored_clip(tmp_path):
+    """CEER/G1Track-v0: world 1 plays the mirrored clip from the mirrored state with the
+    mirrored actions; every group (ref_joints, privileged, command_ee too) is world 0's, mirrored."""
+    from ceer_envs.motion import G1Kinematics
+    from ceer_envs.motion.clip import save_motion
+    from ceer_envs.motion.mirror import mirror_clip
+    from ceer_envs.motion.procedural import ProceduralGenerator
+
+    clip = ProceduralGenerator(G1Kinematics.shared()).generate(3.0, seed=5)
+    paths = [save_motion(clip, tmp_path / "a.npz"), save_motion(mirror_clip(clip), tmp_path / "b.npz")]
+    env = make_vec_env("CEER/G1Track-v0", num_envs=2, seed=0, nthread=1, motions=[str(p) for p in paths],
+                       split=None, forces=False, randomize=False, push_speed_m_s=0.0, obs_noise=False)
+    env.reset(seed=0)
+    m = env.components["motion"]
+    m.clip_ids[:] = [0, 1]
+    m.times_s[:] = 1.2
+    q, v = m.reference_state(np.array([0]))
+    env.sim.qpos[0], env.sim.qvel[0] = q[0], v[0]
+    env.sim.qpos[1], env.sim.qvel[1] = _mirrored_state(q[0], v[0])
+    env.sim.refresh(np.array([0, 1]))
+    m.reset(env, np.array([0, 1]))
+    rng = np.random.default_rng(4)
+    act_m = mirror.action_mirror()
+    for _ in range(4):
+        a0 = rng.uniform(-0.3, 0.3, 29).astype(np.float32)
+        env.step(np.stack([a0, mirror.apply(a0, act_m)]))
+    assert not (env.terminated | env.truncated).any() and m.clip_ids.tolist() == [0, 1]
+    for name, group in env.obs_groups.items():
+        x = group.buffer
+        # the torso's spring point is the IMU site, 2.2 mm right of the sagittal plane
+        np.testing.assert_allclose(x[1], mirror.apply(x[0], group.mirror()), atol=5e-3, err_msg=name)
+
+
+def test_the_library_can_hold_the_mirrored_clips_too(tmp_path):
+    from ceer_envs.motion import G1Kinematics
+    from ceer_envs.motion.clip import save_motion
+    from ceer_envs.motion.procedural import ProceduralGenerator
+
+    clip = ProceduralGenerator(G1Kinematics.shared()).generate(1.0, seed=2)
+    clip.name = "reach"
+    (tmp_path / "proc").mkdir()
+    path = save_motion(clip, tmp_path / "proc" / "reach.npz")
+    env = make_vec_env("CEER/G1Track-v0", num_envs=2, seed=0, nthread=1, motions=[str(path)], split=None,
+                       mirrored_clips=True)
+    lib = env.components["motion"].library
+    assert lib.names == ["reach", "reach_mirrored"] and lib.groups == ["proc", "proc"]
+    np.testing.assert_allclose(lib.arrays["joint_pos"][lib.starts[1]:],
+                               mirror.apply(lib.arrays["joint_pos"][:lib.starts[1]], mirror.joints(29)), atol=1e-6)

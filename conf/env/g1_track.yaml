@@ -5,6 +5,7 @@ task_kwargs:
   motions: null     # null: the clips of motion_data/manifest.yaml with split `split`
   split: train
   skip_categories: [Recovery]  # manifest categories left out (fall-and-get-up)
+  mirrored_clips: false        # true: every clip's left-right mirror image too
   forces: true      # spring forces at the hands and torso (the no_force ablation sets false)
   randomize: true   # domain randomisation
   push_speed_m_s: 0.5

@@ -40,11 +40,11 @@ def default_manifest() -> Path:
 
 
 def load_library(motions: list[str] | None, split: str | None, manifest: str | None,
-                 bin_s: float, skip_categories: tuple[str, ...] = ()) -> MotionLibrary:
+                 bin_s: float, skip_categories: tuple[str, ...] = (), mirrored: bool = False) -> MotionLibrary:
     """``motions``: explicit files/folders; else the manifest's floor clips of ``split`` in the
-    library cache, less those of ``skip_categories``."""
+    library cache, less those of ``skip_categories``; ``mirrored``: with their mirror images."""
     if motions:
-        return MotionLibrary.from_paths([Path(m).expanduser() for m in motions], bin_s=bin_s)
+        return MotionLibrary.from_paths([Path(m).expanduser() for m in motions], mirrored=mirrored, bin_s=bin_s)
     path = Path(manifest) if manifest else default_manifest()
     if not path.exists():
         raise FileNotFoundError(f"{path}: no motion manifest; pass motions=[...] or run `ceer-motions manifest`")
@@ -53,13 +53,14 @@ def load_library(motions: list[str] | None, split: str | None, manifest: str | N
     if missing:
         raise FileNotFoundError(f"{len(missing)} clips of {path} are not in {library_dir()} (first: {missing[0]}); "
                                 "run `ceer-motions fetch` and `ceer-motions generate --minutes 30`")
-    return MotionLibrary.from_paths(files, bin_s=bin_s)
+    return MotionLibrary.from_paths(files, mirrored=mirrored, bin_s=bin_s)
 
 
 class MotionReference(Component):
     def __init__(self, env: CeerVectorEnv, motions: list[str] | None = None, split: str | None = "train",
-                 manifest: str | None = None, bin_s: float = 1.0, skip_categories: tuple[str, ...] = ()) -> None:
-        self.library = load_library(motions, split, manifest, bin_s, skip_categories)
+                 manifest: str | None = None, bin_s: float = 1.0, skip_categories: tuple[str, ...] = (),
+                 mirrored: bool = False) -> None:
+        self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored)
         lib_bodies = self.library.body_names
         model_bodies = tuple(env.model.body(i).name for i in range(1, env.model.nbody))
         if lib_bodies != model_bodies:

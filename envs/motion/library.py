@@ -64,14 +64,21 @@ class MotionLibrary:
         """Moving average of the failure rate of episodes started in each bin."""
 
     @classmethod
-    def from_paths(cls, paths: list[Path], **kwargs) -> MotionLibrary:
-        """Clips from files and folders of ``.npz``."""
+    def from_paths(cls, paths: list[Path], mirrored: bool = False, **kwargs) -> MotionLibrary:
+        """Clips from files and folders of ``.npz``; ``mirrored`` adds each clip's left-right
+        mirror image (``<name>_mirrored``, same group)."""
         files: list[Path] = []
         for p in map(Path, paths):
             files.extend(sorted(p.rglob("*.npz")) if p.is_dir() else [p])
         if not files:
             raise FileNotFoundError(f"no .npz clips in {[str(p) for p in paths]}")
-        return cls([load_motion(f) for f in files], groups=[f.parent.name for f in files], **kwargs)
+        clips, groups = [load_motion(f) for f in files], [f.parent.name for f in files]
+        if mirrored:
+            from ceer_envs.motion.mirror import mirror_clip
+
+            clips += [mirror_clip(c) for c in clips]
+            groups += groups
+        return cls(clips, groups=groups, **kwargs)
 
     def failure_rate_by_group(self) -> dict[str, float]:
         """Mean of the bins' failure-rate averages per clip group (every bin of 1 s counts once)."""

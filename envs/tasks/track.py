@@ -26,6 +26,7 @@ def make_track_cfg(
     split: str | None = "train",
     manifest: str | None = None,
     skip_categories: tuple[str, ...] = ("Recovery",),
+    mirrored_clips: bool = False,
     forces: bool = True,
     randomize: bool = True,
     push_speed_m_s: float = 0.5,
@@ -40,6 +41,8 @@ def make_track_cfg(
     ``skip_categories``: manifest categories left out of the library (default: the
     fall-and-get-up ``Recovery`` clip, which lies on the floor, which a loco-manipulation
     teacher never should).
+    ``mirrored_clips``: add every clip's left-right mirror image to the library (twice the
+    motion data; ``ceer_envs.motion.mirror``).
     ``terminate_on_tracking_error``: end episodes when a foot or hand strays from its target
     (training's early termination). Evaluation turns it off so that an episode ends only by a
     fall (pelvis height or tilt off the reference), the clip's end or the time limit.
@@ -96,7 +99,8 @@ def make_track_cfg(
                                                 ("joint_error_rad", trk.joint_error_rad),
                                                 ("external_force_n", trk.external_force_n))}
     components = {"motion": make_motion_reference(motions=motions, split=split, manifest=manifest,
-                                                  skip_categories=tuple(skip_categories))}
+                                                  skip_categories=tuple(skip_categories),
+                                                  mirrored=mirrored_clips)}
     if randomize:
         components["randomization"] = make_randomization(RandomizationCfg())
     components["forces"] = make_spring_forces(ForceCfg(), enabled=forces)
