@@ -47,12 +47,13 @@ def _write_text_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path | None = None) -> dict:
-    """Copy the run's latest checkpoint and config to ``out`` with CARD.md and card.json;
-    ``notes``: a markdown file put into the card under its header (the run's history, status)."""
-    ckpt = latest_checkpoint(run)
-    if ckpt is None:
-        raise FileNotFoundError(f"{run}: no model_<it>.pt")
+def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path | None = None,
+         checkpoint: Path | None = None) -> dict:
+    """Copy the run's latest checkpoint (or ``checkpoint``) and config to ``out`` with CARD.md
+    and card.json; ``notes``: a markdown file put into the card under its header (history, status)."""
+    ckpt = Path(checkpoint) if checkpoint is not None else latest_checkpoint(run)
+    if ckpt is None or not ckpt.is_file():
+        raise FileNotFoundError(f"{checkpoint or run}: no model_<it>.pt")
     cfg = OmegaConf.load(run / "config.yaml")
     state = torch.load(ckpt, map_location="cpu", weights_only=False)
     iterations = int(state["iter"]) + 1
@@ -114,8 +115,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--eval", type=Path, nargs="*", default=[], help="results.json files of ceer-eval")
     parser.add_argument("--every", type=int, default=50, help="learning-curve rows every N iterations")
     parser.add_argument("--notes", type=Path, help="markdown put into CARD.md (history, status)")
+    parser.add_argument("--checkpoint", type=Path, help="a model_<it>.pt of the run (default: the latest)")
     args = parser.parse_args(argv)
-    card = ship(args.run, args.out, args.eval, args.every, args.notes)
+    card = ship(args.run, args.out, args.eval, args.every, args.notes, args.checkpoint)
     print(f"shipped {card['checkpoint']} -> {args.out} ({card['iterations']} iterations)")
 
 

@@ -55,7 +55,8 @@ def test_ceer_eval_tracking_end_to_end(tmp_path):
     notes = tmp_path / "notes.md"
     notes.write_text("Status: a one-iteration smoke test.\n")
     proc = subprocess.run([sys.executable, "-m", "ceer_rl.ship", "--run", str(run), "--out", str(shipped),
-                           "--notes", str(notes)], capture_output=True, text=True, timeout=120)
+                           "--notes", str(notes), "--checkpoint", str(run / "model_0.pt")],
+                          capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert sorted(p.name for p in shipped.iterdir()) == ["CARD.md", "card.json", "config.yaml", "model.pt"]
     assert "Status: a one-iteration smoke test." in (shipped / "CARD.md").read_text()

@@ -5,6 +5,8 @@ env:
   task_kwargs:
     motions: null
     split: train
+    skip_categories:
+    - Recovery
     forces: true
     randomize: true
     push_speed_m_s: 0.5
@@ -14,6 +16,7 @@ env:
     joint_pos_history: 3
     action_history: 2
     episode_length_s: 10.0
+    terminate_on_tracking_error: true
 reward:
   ee_impedance: 1.0
   force_excess: -0.05
@@ -86,6 +89,7 @@ resume: true
 run_dir: runs/teacher/default
 resume_from: null
 torch_threads: 1
+learner_threads: 0
 stage:
   name: teacher
   task: CEER/G1Track-v0
