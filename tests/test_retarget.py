@@ -73,16 +73,22 @@ G1_AS_HUMAN = Skeleton(
 )
 
 
-def test_retargeting_the_robots_own_motion_recovers_it():
-    """Keypoints taken from a G1 motion retarget back onto it: scale 1, small error, clean."""
+def _g1_motion_keypoints(kin):
+    """A 3 s procedural G1 motion and its G1_AS_HUMAN keypoints (T, J, 3)."""
     from ceer_envs.motion.procedural import ProceduralGenerator
 
-    kin = G1Kinematics.shared()
     src = ProceduralGenerator(kin).generate(3.0, seed=3)
     fk = kin.forward(src.root_pos_w, src.root_quat_w, src.joint_pos, sites=(EE_SITES["left"], EE_SITES["right"]))
     names = kin.body_names
     pts = np.stack([fk["body_pos_w"][:, names.index(j)] if j in names else fk["site_pos_w"][j]
                     for j in G1_AS_HUMAN.joints], axis=1)
+    return src, pts
+
+
+def test_retargeting_the_robots_own_motion_recovers_it():
+    """Keypoints taken from a G1 motion retarget back onto it: scale 1, small error, clean."""
+    kin = G1Kinematics.shared()
+    src, pts = _g1_motion_keypoints(kin)
     res = Retargeter(kin).retarget(pts, 50.0, G1_AS_HUMAN, name="self")
     assert res.scale == pytest.approx(1.0, abs=1e-3)  # hip-knee distance varies a little with hip yaw
     assert res.keypoint_error_cm < 3.0
@@ -96,14 +102,9 @@ def test_human_proportions_become_the_g1s():
     hips, shorter torso, longer forearms) retargets to an upright pelvis at the robot's
     height, as LAFAN's and OMOMO's clips need."""
     from ceer_envs import math_np
-    from ceer_envs.motion.procedural import ProceduralGenerator
 
     kin = G1Kinematics.shared()
-    src = ProceduralGenerator(kin).generate(3.0, seed=3)
-    fk = kin.forward(src.root_pos_w, src.root_quat_w, src.joint_pos, sites=(EE_SITES["left"], EE_SITES["right"]))
-    names = kin.body_names
-    pts = np.stack([fk["body_pos_w"][:, names.index(j)] if j in names else fk["site_pos_w"][j]
-                    for j in G1_AS_HUMAN.joints], axis=1)
+    src, pts = _g1_motion_keypoints(kin)
     ix = G1_AS_HUMAN.index
     mid_hip = (pts[:, ix("left_hip_roll_link")] + pts[:, ix("right_hip_roll_link")]) / 2
     pts[:, ix("pelvis")] = mid_hip  # a human's pelvis keypoint sits near hip height
