@@ -23,8 +23,10 @@ Mirror = tuple[np.ndarray, np.ndarray]
 MirrorSpec = Callable[[int], Mirror]
 """Width of one value of the term -> (perm, sign) of that width."""
 
-_VECTOR_SIGN = np.array([1.0, -1.0, 1.0])
-_PSEUDOVECTOR_SIGN = np.array([-1.0, 1.0, -1.0])
+VECTOR_SIGN = np.array([1.0, -1.0, 1.0])
+PSEUDOVECTOR_SIGN = np.array([-1.0, 1.0, -1.0])
+QUAT_SIGN = np.array([1.0, -1.0, 1.0, -1.0])
+"""Orientations (w, x, y, z) of the world or body frame: (w, -x, y, -z)."""
 
 
 def mirror_joint_name(name: str) -> str:
@@ -55,13 +57,13 @@ def identity(width: int) -> Mirror:
 def vectors(width: int) -> Mirror:
     """3-vectors of the body or heading frame: (x, -y, z) each."""
     k = _blocks(width, 3, "vector")
-    return np.arange(width), np.tile(_VECTOR_SIGN, k)
+    return np.arange(width), np.tile(VECTOR_SIGN, k)
 
 
 def pseudovectors(width: int) -> Mirror:
     """Angular velocities and rotation vectors: (-x, y, -z) each."""
     k = _blocks(width, 3, "pseudovector")
-    return np.arange(width), np.tile(_PSEUDOVECTOR_SIGN, k)
+    return np.arange(width), np.tile(PSEUDOVECTOR_SIGN, k)
 
 
 def joints(width: int) -> Mirror:
@@ -80,7 +82,7 @@ def point_vectors(points: Sequence[str]) -> MirrorSpec:
             raise ValueError(f"point_vectors{tuple(names)}: expected {3 * len(names)} values, got {width}")
         src = [names.index(mirror_joint_name(n)) for n in names]
         perm = np.concatenate([np.arange(3) + 3 * s for s in src])
-        return perm, np.tile(_VECTOR_SIGN, len(names))
+        return perm, np.tile(VECTOR_SIGN, len(names))
 
     return spec
 
@@ -90,7 +92,7 @@ def ee_root_command(width: int) -> Mirror:
     if width != 16:
         raise ValueError(f"an EE-root command mirror needs 16 values, got {width}")
     perm = np.array([0, 1, 2, 3, *range(10, 16), *range(4, 10)])
-    hand = np.concatenate((_VECTOR_SIGN, _PSEUDOVECTOR_SIGN))
+    hand = np.concatenate((VECTOR_SIGN, PSEUDOVECTOR_SIGN))
     return perm, np.concatenate(([1.0, -1.0, 1.0, -1.0], hand, hand))
 
 

@@ -128,7 +128,7 @@ class MotionReference(Component):
     # -- targets
     def _refresh(self, env: CeerVectorEnv, ids: np.ndarray | None = None) -> None:
         """Reference frame and anchored targets of every world, or of worlds ``ids`` only."""
-        if ids is None or not hasattr(self, "frame"):
+        if ids is None:
             self.frame = self.library.frame(self.clip_ids, self.times_s)
             targets = anchored_targets(env.sim.qpos, self.frame)
             (self.body_pos_target_w, self.body_quat_target_w,

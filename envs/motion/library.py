@@ -49,6 +49,7 @@ class MotionLibrary:
         self.groups = list(groups) if groups is not None else [""] * len(clips)
         if len(self.groups) != len(clips):
             raise ValueError(f"groups: {len(self.groups)} labels for {len(clips)} clips")
+        self._group_names = list(dict.fromkeys(self.groups))
         self.lengths = np.array([c.num_frames for c in clips])
         self.starts = np.concatenate(([0], np.cumsum(self.lengths)[:-1]))
         self.durations_s = (self.lengths - 1) / self.fps
@@ -61,6 +62,8 @@ class MotionLibrary:
         self.uniform_ratio = uniform_ratio
         self.failure_ema = failure_ema
         self.bin_failure_rate = np.zeros(len(self.bin_clip))
+        self._bin_group = np.array([self._group_names.index(g) for g in self.groups])[self.bin_clip]
+        self._bins_per_group = np.bincount(self._bin_group, minlength=len(self._group_names))
         """Moving average of the failure rate of episodes started in each bin."""
 
     @classmethod
@@ -82,10 +85,8 @@ class MotionLibrary:
 
     def failure_rate_by_group(self) -> dict[str, float]:
         """Mean of the bins' failure-rate averages per clip group (every bin of 1 s counts once)."""
-        names = list(dict.fromkeys(self.groups))
-        code = np.array([names.index(g) for g in self.groups])[self.bin_clip]
-        sums = np.bincount(code, weights=self.bin_failure_rate, minlength=len(names))
-        return {g: float(sums[k] / np.count_nonzero(code == k)) for k, g in enumerate(names)}
+        sums = np.bincount(self._bin_group, weights=self.bin_failure_rate, minlength=len(self._group_names))
+        return {g: float(sums[k] / self._bins_per_group[k]) for k, g in enumerate(self._group_names)}
 
     @property
     def num_clips(self) -> int:

@@ -9,12 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ceer_envs.mirror import apply, joints, mirror_joint_name
+from ceer_envs.mirror import PSEUDOVECTOR_SIGN, QUAT_SIGN, VECTOR_SIGN, apply, joints, mirror_joint_name
 from ceer_envs.motion.clip import MotionClip
-
-_VECTOR = np.array([1.0, -1.0, 1.0])
-_PSEUDOVECTOR = np.array([-1.0, 1.0, -1.0])
-_QUAT = np.array([1.0, -1.0, 1.0, -1.0])
 
 
 def mirror_clip(clip: MotionClip, suffix: str = "_mirrored") -> MotionClip:
@@ -24,6 +20,6 @@ def mirror_clip(clip: MotionClip, suffix: str = "_mirrored") -> MotionClip:
     twin = np.array([c.body_names.index(mirror_joint_name(b)) for b in c.body_names])
     return MotionClip(
         c.fps, apply(c.joint_pos, jm), apply(c.joint_vel, jm),
-        c.body_pos_w[:, twin] * _VECTOR, c.body_quat_w[:, twin] * _QUAT,
-        c.body_lin_vel_w[:, twin] * _VECTOR, c.body_ang_vel_w[:, twin] * _PSEUDOVECTOR,
+        c.body_pos_w[:, twin] * VECTOR_SIGN, c.body_quat_w[:, twin] * QUAT_SIGN,
+        c.body_lin_vel_w[:, twin] * VECTOR_SIGN, c.body_ang_vel_w[:, twin] * PSEUDOVECTOR_SIGN,
         c.joint_names, c.body_names, f"{c.name}{suffix}", {})
