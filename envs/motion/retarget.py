@@ -148,7 +148,8 @@ class Retargeter:
         self.model = self.kin.model
         self.iterations = iterations
         self.stand_q = self.model.key("stand").qpos.copy()
-        fk = self.kin.forward(self.stand_q[None, :3], self.stand_q[None, 3:7], self.stand_q[None, 7:])
+        fk = self.kin.forward(self.stand_q[None, :3], self.stand_q[None, 3:7], self.stand_q[None, 7:],
+                              sites=(EE_SITES["left"], EE_SITES["right"]))
         names = self.kin.body_names
         p = fk["body_pos_w"][0]
         self.g1_ankle_height_m = float(np.mean([p[names.index(f"{s}_ankle_roll_link"), 2] for s in SIDES]))
@@ -157,9 +158,7 @@ class Retargeter:
             np.linalg.norm(p[names.index(f"{s}_knee_link")] - p[names.index(f"{s}_hip_roll_link")])
             + np.linalg.norm(p[names.index(f"{s}_ankle_roll_link")] - p[names.index(f"{s}_knee_link")])
             for s in SIDES]))
-        site = {s: fk_site for s, fk_site in zip(SIDES, self.kin.forward(
-            self.stand_q[None, :3], self.stand_q[None, 3:7], self.stand_q[None, 7:],
-            sites=(EE_SITES["left"], EE_SITES["right"]))["site_pos_w"].values(), strict=True)}
+        site = {s: fk["site_pos_w"][EE_SITES[s]][0] for s in SIDES}
         at = {f"{s}_{b}": p[names.index(f"{s}_{b}_link")]
               for s in SIDES for b in ("hip_roll", "shoulder_roll", "elbow")}
         mid_hip = (at["left_hip_roll"] + at["right_hip_roll"]) / 2
@@ -175,7 +174,7 @@ class Retargeter:
                                              for s in SIDES]))
         self.g1_foot_flat_quat = fk["body_quat_w"][0][names.index("left_ankle_roll_link")]
         """Orientation of a flat foot's ankle-roll frame at heading 0 (the stand pose's)."""
-        self.g1_forearm_m = float(np.mean([np.linalg.norm(site[s][0] - at[f"{s}_elbow"]) for s in SIDES]))
+        self.g1_forearm_m = float(np.mean([np.linalg.norm(site[s] - at[f"{s}_elbow"]) for s in SIDES]))
         """Elbow frame to EE site (m): a human wrist keypoint drives the EE site."""
 
     def retarget(self, points: np.ndarray, fps: float, skeleton: Skeleton, name: str = "") -> RetargetResult:
