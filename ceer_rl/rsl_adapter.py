@@ -110,14 +110,23 @@ def _atomic_torch_save(obj: Any, path: Path) -> None:
 
 
 class CeerRunner(OnPolicyRunner):
-    """OnPolicyRunner whose checkpoints are written atomically (temp file + rename)."""
+    """OnPolicyRunner whose checkpoints are written atomically (temp file + rename) and keep
+    the env's state (``env_state``: e.g. the motion library's adaptive bins) beside the models."""
 
     def save(self, path: str, infos: dict | None = None) -> None:
         saved = self.alg.save()
         saved["iter"] = self.current_learning_iteration
         saved["infos"] = infos
+        saved["env_state"] = self.env.env.state_dict()
         _atomic_torch_save(saved, Path(path))
         self.logger.save_model(path, self.current_learning_iteration)
+
+    def load_env_state(self, path: str) -> bool:
+        """Restore the env state of checkpoint ``path``; False when it has none (older files)."""
+        state = torch.load(path, weights_only=False, map_location="cpu").get("env_state")
+        if state is not None:
+            self.env.env.load_state_dict(state)
+        return state is not None
 
 
 def latest_checkpoint(run_dir: Path) -> Path | None:
@@ -165,6 +174,7 @@ def resume(runner: CeerRunner, checkpoint: Path) -> int:
     iteration ``iter`` (0-based), so training goes on with iteration ``iter + 1``.
     """
     runner.load(str(checkpoint))
+    runner.load_env_state(str(checkpoint))
     runner.current_learning_iteration += 1
     return runner.current_learning_iteration
 

@@ -38,7 +38,9 @@ class Component:
     worlds ``ids`` was reset; ``pre_physics(env)`` after the actions became targets and
     before the substeps; ``post_physics(env)`` after the substeps, before terminations,
     rewards and observations; ``log(env)``: scalars for ``info["log"]`` each step. Terms
-    reach a component as ``env.components[name]``.
+    reach a component as ``env.components[name]``. ``state_dict()`` / ``load_state_dict(state)``:
+    what a training checkpoint keeps of the component (e.g. the adaptive sampling bins), so
+    that a resumed run goes on where it stopped.
     """
 
     def reset(self, env, ids) -> None:  # noqa: B027 (hooks are optional)
@@ -52,6 +54,12 @@ class Component:
 
     def log(self, env) -> dict[str, float]:
         return {}
+
+    def state_dict(self) -> dict:
+        return {}
+
+    def load_state_dict(self, state: dict) -> None:  # noqa: B027
+        pass
 
 
 @dataclass(frozen=True)

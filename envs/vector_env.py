@@ -176,6 +176,16 @@ class CeerVectorEnv(VectorEnv):
         """Joint position targets (rad) of policy actions. Shape: (num_envs, num_actions)"""
         return self.default_joint_pos + self.action_scale * action
 
+    def state_dict(self) -> dict[str, dict]:
+        """What a training checkpoint keeps of the env: each component's ``state_dict()``."""
+        return {name: st for name, comp in self.components.items() if (st := comp.state_dict())}
+
+    def load_state_dict(self, state: dict[str, dict]) -> None:
+        """Restore :meth:`state_dict`; components the state does not name keep theirs."""
+        for name, st in state.items():
+            if name in self.components:
+                self.components[name].load_state_dict(st)
+
     def observations(self) -> dict[str, np.ndarray]:
         """The live observation buffers (no copy)."""
         return {g: grp.buffer for g, grp in self.obs_groups.items()}

@@ -22,13 +22,13 @@ def kin():
     return G1Kinematics.shared()
 
 
-def _standing_clip(kin, frames=20, fps=50.0, speed_x=0.0):
+def _standing_clip(kin, frames=20, fps=50.0, speed_x=0.0, name="stand"):
     t = np.arange(frames) / fps
     root_pos = np.stack([speed_x * t, np.zeros(frames), np.full(frames, 0.76)], axis=1)
     root_quat = np.tile([1.0, 0, 0, 0], (frames, 1))
     joints = np.tile(kin.model.key("stand").qpos[7:], (frames, 1))
     joints[:, 3] += 0.1 * np.sin(t)  # left knee moves a little
-    return kin.clip_from_root_and_joints(fps, root_pos, root_quat, joints, name="stand")
+    return kin.clip_from_root_and_joints(fps, root_pos, root_quat, joints, name=name)
 
 
 def test_round_trip(tmp_path, kin):
@@ -194,3 +194,24 @@ def test_failure_rate_by_group(kin):
     assert lib.failure_rate_by_group() == pytest.approx({"walks": 0.02, "reaches": 0.0})
     with pytest.raises(ValueError, match="groups"):
         MotionLibrary([_standing_clip(kin, frames=11)], groups=["a", "b"])
+
+
+def test_bins_state_survives_a_changed_library(kin):
+    from ceer_envs.motion.library import MotionLibrary
+
+    a, b = _standing_clip(kin, frames=51, name="a"), _standing_clip(kin, frames=26, name="b")
+    lib = MotionLibrary([a, b], bin_s=0.1)  # bins: a 0-9, b 10-14
+    lib.update_failures(np.array([0, 1]), np.array([0.05, 0.45]), np.array([True, True]))  # a bin 0, b bin 4
+    state = lib.state_dict()
+    # the next run's library: a new clip first, b as before, a cut shorter (its bins no longer match)
+    c, a_short = _standing_clip(kin, frames=11, name="c"), _standing_clip(kin, frames=31, name="a")
+    new = MotionLibrary([c, b, a_short], bin_s=0.1)  # bins: c 0-1, b 2-6, a 7-12
+    assert new.load_state_dict(state) == 1
+    expected = np.zeros(13)
+    expected[6] = 0.1  # b's last bin
+    np.testing.assert_allclose(new.bin_failure_rate, expected)
+    same = MotionLibrary([a, b], bin_s=0.1)
+    assert same.load_state_dict(state) == 2
+    np.testing.assert_array_equal(same.bin_failure_rate, lib.bin_failure_rate)
+    with pytest.raises(ValueError, match="2 clip names, 2 bin counts and 3 rates"):
+        same.load_state_dict({**state, "bin_failure_rate": [0.0, 0.0, 0.0]})

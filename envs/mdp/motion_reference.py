@@ -76,6 +76,14 @@ class MotionReference(Component):
         self.start_times_s = np.zeros(n)
         self._refresh(env)
 
+    # -- checkpoint state: the adaptive bins
+    def state_dict(self) -> dict:
+        return {"library": self.library.state_dict()}
+
+    def load_state_dict(self, state: dict) -> None:
+        if "library" in state:
+            self.library.load_state_dict(state["library"])
+
     # -- sampling and state
     def set_playlist(self, clip_ids: list[int]) -> None:
         """Play ``clip_ids`` from time 0, one episode each, in world order at every reset."""

@@ -83,6 +83,31 @@ class MotionLibrary:
             groups += groups
         return cls(clips, groups=groups, **kwargs)
 
+    def state_dict(self) -> dict:
+        """The bins' failure rates with the clip names and bin counts they belong to."""
+        return {"clip_names": list(self.names), "clip_bins": np.bincount(self.bin_clip).tolist(),
+                "bin_failure_rate": self.bin_failure_rate.tolist()}
+
+    def load_state_dict(self, state: dict) -> int:
+        """Restore the failure rates of the clips that ``state`` and this library share (same
+        name, same number of bins); other clips keep theirs. Returns the number restored."""
+        names, counts, rates = state["clip_names"], state["clip_bins"], np.asarray(state["bin_failure_rate"], float)
+        if len(names) != len(counts) or int(np.sum(counts)) != len(rates):
+            raise ValueError(f"motion library state: {len(names)} clip names, {len(counts)} bin counts "
+                             f"and {len(rates)} rates do not match")
+        saved_start = np.concatenate(([0], np.cumsum(counts)[:-1])).astype(int)
+        own_counts = np.bincount(self.bin_clip, minlength=self.num_clips)
+        own_start = np.searchsorted(self.bin_clip, np.arange(self.num_clips))
+        index = {n: i for i, n in enumerate(self.names)}
+        restored = 0
+        for i, name in enumerate(names):
+            j = index.get(name)
+            if j is not None and own_counts[j] == counts[i]:
+                self.bin_failure_rate[own_start[j]:own_start[j] + counts[i]] = \
+                    rates[saved_start[i]:saved_start[i] + counts[i]]
+                restored += 1
+        return restored
+
     def failure_rate_by_group(self) -> dict[str, float]:
         """Mean of the bins' failure-rate averages per clip group (every bin of 1 s counts once)."""
         sums = np.bincount(self._bin_group, weights=self.bin_failure_rate, minlength=len(self._group_names))
