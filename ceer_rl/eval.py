@@ -139,6 +139,9 @@ def markdown_table(result: dict) -> str:
     lines.append(row("**all**", result))
     lines.append("")
     lines.append("episode ends: " + ", ".join(f"{k} {v}" for k, v in result["ends"].items()))
+    falls = [f"{name} at {', '.join(f'{t:g}' for t in r['fall_times_s'])} s"
+             for name, r in result["per_clip"].items() if r["fall_times_s"]]
+    lines.append(f"falls per minute: {result['falls_per_min']:.3g}" + ("; " + "; ".join(falls) if falls else ""))
     return "\n".join(lines)
 
 

@@ -8,6 +8,9 @@ frame of every episode: RMSE and std of the position error, mean and std of the
 orientation error, RMS of the jerk. Fall rate: the fraction of episodes that ended by
 a failure termination (a fall). EE lost rate: the fraction of episodes in which a hand was
 ever farther than ``EE_LOST_M`` from its target. ``ends``: episodes per end reason.
+``fall_times_s``: when each fall happened (s after the episode's start, in order of the
+episodes); ``falls_per_min``: falls per minute of evaluated motion (clips differ in length,
+and so does an episode's chance to fall).
 """
 
 from __future__ import annotations
@@ -59,4 +62,6 @@ def summarize(traces: list[EpisodeTrace]) -> dict:
         "fall_rate": float(np.mean([t.fell for t in traces])),
         "ee_lost_rate": float(np.mean([np.max(t.ee_pos_err_m) > EE_LOST_M for t in traces])),
         "ends": {end: sum(t.end == end for t in traces) for end in sorted({t.end for t in traces})},
+        "fall_times_s": [round(len(t.ee_pos_err_m) * t.dt, 2) for t in traces if t.fell],
+        "falls_per_min": float(sum(t.fell for t in traces) / (sum(len(t.ee_pos_err_m) * t.dt for t in traces) / 60.0)),
     }

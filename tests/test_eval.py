@@ -37,6 +37,8 @@ def test_summary_pools_frames():
     b.ee_pos_err_m.append([0.0, 0.41])
     assert summarize([a, b])["ee_lost_rate"] == 0.5
     assert r["ends"] == {"anchor_height": 1, "clip_end": 1}
+    assert r["fall_times_s"] == [0.02]  # a fell after its one frame of 20 ms
+    assert r["falls_per_min"] == pytest.approx(1 / (0.04 / 60))  # one fall in two frames of 20 ms
     with pytest.raises(ValueError):
         summarize([])
 
@@ -74,7 +76,8 @@ def test_ceer_eval_tracking_end_to_end(tmp_path):
         assert key in result
     assert result["episodes"] == 3 and 0.0 <= result["fall_rate"] <= 1.0
     assert list(result["per_clip"]) == ["idle_turn_270_001__A048"]
-    assert sum(result["ends"].values()) == 3 and "episode ends:" in proc.stdout
+    assert sum(result["ends"].values()) == 3 and "episode ends:" in proc.stdout and "falls per minute:" in proc.stdout
+    assert len(result["fall_times_s"]) == round(3 * result["fall_rate"])
     # evaluation ends episodes only by falls: the hand and foot deviation terminations are off
     assert set(result["ends"]) <= {"clip_end", "anchor_height", "anchor_orientation", "unstable"}
 
