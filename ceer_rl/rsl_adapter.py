@@ -168,13 +168,21 @@ def _with_torch_threads(fn, threads: int):
 
 
 def resume(runner: CeerRunner, checkpoint: Path) -> int:
-    """Load every state (models, optimizer, iteration) of ``checkpoint``.
+    """Load every state (models, optimizer, iteration, env) of ``checkpoint``.
 
-    Returns the number of iterations completed: a checkpoint is saved at the end of
-    iteration ``iter`` (0-based), so training goes on with iteration ``iter + 1``.
+    The optimizer's learning rate is the checkpoint's under the ``adaptive`` schedule (it is
+    part of the run's state) and the config's under a ``fixed`` one (rsl-rl would keep the
+    checkpoint's, so a fine-tuning run could not set its own). Returns the number of
+    iterations completed: a checkpoint is saved at the end of iteration ``iter`` (0-based),
+    so training goes on with iteration ``iter + 1``.
     """
+    algo = runner.cfg["algorithm"]
     runner.load(str(checkpoint))
     runner.load_env_state(str(checkpoint))
+    if algo.get("schedule", "adaptive") == "fixed" and "learning_rate" in algo:
+        runner.alg.learning_rate = float(algo["learning_rate"])
+        for group in runner.alg.optimizer.param_groups:
+            group["lr"] = runner.alg.learning_rate
     runner.current_learning_iteration += 1
     return runner.current_learning_iteration
 

@@ -107,6 +107,29 @@ def test_checkpoint_keeps_the_adaptive_bins(tmp_path):
     assert resume(make_runner(track_env(), cfg, log_dir=None), tmp_path / "model_old.pt") == 1
 
 
+def test_resume_keeps_the_adapted_learning_rate_unless_the_schedule_is_fixed(tmp_path):
+    from ceer_rl.rsl_adapter import make_runner, resume
+
+    env = make_vec_env("CEER/G1Stand-v0", num_envs=2, seed=0, nthread=1)
+    cfg = {"num_steps_per_env": 2, "save_interval": 10, "obs_groups": {"actor": ["proprio"], "critic": ["proprio"]},
+           "actor": {"class_name": "MLPModel", "hidden_dims": [8], "activation": "elu",
+                     "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 0.5}},
+           "critic": {"class_name": "MLPModel", "hidden_dims": [8], "activation": "elu"},
+           "algorithm": {"class_name": "PPO", "learning_rate": 1e-3, "schedule": "adaptive"}}
+    runner = make_runner(env, cfg, log_dir=None)
+    for group in runner.alg.optimizer.param_groups:
+        group["lr"] = 3e-5  # what the adaptive schedule had come to
+    runner.save(str(tmp_path / "model_0.pt"))
+    adaptive = make_runner(env, cfg, log_dir=None)
+    resume(adaptive, tmp_path / "model_0.pt")
+    assert adaptive.alg.learning_rate == 3e-5
+    fixed_cfg = {**cfg, "algorithm": {**cfg["algorithm"], "schedule": "fixed", "learning_rate": 5e-6}}
+    fixed = make_runner(env, fixed_cfg, log_dir=None)
+    resume(fixed, tmp_path / "model_0.pt")
+    assert fixed.alg.learning_rate == 5e-6
+    assert all(g["lr"] == 5e-6 for g in fixed.alg.optimizer.param_groups)
+
+
 def test_symmetry_augmentation_appends_the_mirrored_batch():
     from tensordict import TensorDict
 
