@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 
 from ceer_envs.motion import G1Kinematics
-from ceer_envs.motion.procedural import ProceduralGenerator, min_jerk
+from ceer_envs.motion.procedural import (
+    GENERATOR_VERSION,
+    JOINT_SPEED_MAX_RAD_S,
+    ProceduralGenerator,
+    generator_version,
+    min_jerk,
+)
 from ceer_envs.motion.quality import clip_quality
 
 
@@ -46,5 +52,36 @@ def test_feet_planted_and_smooth(clip):
     assert q.joint_limit_violations == 0
     assert q.foot_skating_cm_s < 1.0  # stance feet do not slide
     assert q.ground_penetration_cm < 0.5
-    assert np.abs(clip.joint_vel).max() < 15.0  # no IK chatter
+    assert np.abs(clip.joint_vel).max() <= JOINT_SPEED_MAX_RAD_S + 1e-6  # no IK chatter
     assert len(voxels) > 10
+    assert generator_version(clip) == GENERATOR_VERSION
+
+
+def test_joint_speed_cap_smooths_an_ik_solution_jump(gen):
+    """Seed 0 (the library's procedural_s0_000) jumps between IK solutions at 22.7 s: without
+    the cap the hip pitch moved at 13.4 rad/s and the pelvis at 3.6 m/s."""
+    c = gen.generate(23.5, seed=0)
+    assert np.abs(c.joint_vel).max() <= JOINT_SPEED_MAX_RAD_S + 1e-6
+    assert np.linalg.norm(c.body_lin_vel_w[:, 0], axis=-1).max() < 2.0
+
+
+def test_generate_remakes_clips_of_another_generator_version(tmp_path, monkeypatch, gen):
+    import argparse
+
+    from ceer_envs.motion import load_motion, save_motion
+    from ceer_envs.motion.cli import cmd_generate
+
+    monkeypatch.setenv("CEER_CACHE_DIR", str(tmp_path))
+    args = argparse.Namespace(minutes=0.1, clip_s=6.0, seed=3, force=False)
+    cmd_generate(args)
+    path = tmp_path / "motions" / "procedural" / "procedural_s3_000.npz"
+    made = load_motion(path)
+    assert generator_version(made) == GENERATOR_VERSION
+    stamp = path.stat().st_mtime_ns
+    cmd_generate(args)  # up to date: kept
+    assert path.stat().st_mtime_ns == stamp
+    made.extras.pop("generator_version")  # as version 1 wrote it
+    save_motion(made, path)
+    assert generator_version(load_motion(path)) == 1
+    cmd_generate(args)
+    assert generator_version(load_motion(path)) == GENERATOR_VERSION

@@ -79,7 +79,7 @@ def cmd_amass(args) -> int:
 
 def cmd_generate(args) -> int:
     from ceer_envs.motion.clip import save_motion
-    from ceer_envs.motion.procedural import ProceduralGenerator
+    from ceer_envs.motion.procedural import GENERATOR_VERSION, ProceduralGenerator, generator_version
 
     out_dir = library_dir() / "procedural"
     gen = ProceduralGenerator()
@@ -88,9 +88,13 @@ def cmd_generate(args) -> int:
     for i in range(n):
         name = f"procedural_s{args.seed}_{i:03d}"
         path = out_dir / f"{name}.npz"
-        if path.exists() and not args.force:  # resumable: clips are deterministic by (seed, index)
-            total += load_motion(path).duration_s
-            continue
+        if path.exists() and not args.force:  # resumable: clips are deterministic by (seed, index, version)
+            cached = load_motion(path)
+            if generator_version(cached) == GENERATOR_VERSION:
+                total += cached.duration_s
+                continue
+            print(f"{path.name}: made by generator version {generator_version(cached)}, remaking it "
+                  f"with version {GENERATOR_VERSION}", flush=True)
         clip = gen.generate(args.clip_s, seed=args.seed * 100_003 + i, name=name)
         save_motion(clip, path)
         total += clip.duration_s

@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mink
+import mujoco
 import numpy as np
 
 from ceer_envs import math_np
@@ -44,6 +45,12 @@ SEGMENT_WEIGHTS = {"reach": 0.7, "step": 0.15, "turn": 0.15}
 IK_GAIN = 0.5
 HAND_LM_DAMPING = 1.0
 IK_DAMPING = 0.1
+GENERATOR_VERSION = 2
+"""Stored in every clip (``extras["generator_version"]``); ``ceer-motions generate`` remakes
+cached clips of another version. 2: joint speeds capped at ``JOINT_SPEED_MAX_RAD_S``."""
+JOINT_SPEED_MAX_RAD_S = 6.0
+"""Cap on every joint's speed in a clip: without it the IK can jump between neighbouring
+solutions within a frame or two (hip pitch 0.4 -> -0.5 rad in 0.1 s, the pelvis at 3.6 m/s)."""
 
 
 def min_jerk(s: np.ndarray) -> np.ndarray:
@@ -198,7 +205,12 @@ class ProceduralGenerator:
         """One clip of about ``duration_s`` seconds (whole segments), reproducible by ``seed``."""
         rng = np.random.default_rng(seed)
         cfg, tasks, hand_rot = self._new_solver()
-        limits = [mink.ConfigurationLimit(self.model)]
+        # each of the frame's IK iterations integrates one frame period: split the cap between them
+        per_iteration = JOINT_SPEED_MAX_RAD_S / self.ik_iterations
+        hinges = [self.model.joint(j).name for j in range(self.model.njnt)
+                  if self.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+        limits = [mink.ConfigurationLimit(self.model),
+                  mink.VelocityLimit(self.model, {name: per_iteration for name in hinges})]
         cur = self._initial_targets(cfg)
         self._foot_z = float(cfg.get_transform_frame_to_world(FEET["left"], "body").translation()[2])
         frames: list[np.ndarray] = []
@@ -242,8 +254,15 @@ class ProceduralGenerator:
         q = np.array(frames)
         q[:, 7:] = np.clip(q[:, 7:], self.joint_range[:, 0], self.joint_range[:, 1])
         q[:, 3:7] = math_np.normalize(q[:, 3:7])
-        return self.kin.clip_from_root_and_joints(FPS, q[:, :3], q[:, 3:7], q[:, 7:],
+        clip = self.kin.clip_from_root_and_joints(FPS, q[:, :3], q[:, 3:7], q[:, 7:],
                                                   name=name or f"procedural_{seed:04d}")
+        clip.extras["generator_version"] = np.array(GENERATOR_VERSION)
+        return clip
+
+
+def generator_version(clip: MotionClip) -> int:
+    """The generator version a procedural clip was made with (1: before versions were stored)."""
+    return int(clip.extras.get("generator_version", 1))
 
 
 def _blend(a: _Targets, b: _Targets, s: float) -> _Targets:
