@@ -3,8 +3,9 @@
 Copies the run's latest ``model_<it>.pt`` to ``OUT/model.pt`` and its resolved
 ``config.yaml`` beside it (``ceer-eval --policy OUT`` reads both), and writes
 ``OUT/CARD.md`` and ``OUT/card.json``: config, iterations, env steps, wall time,
-machine, the learning curve from the TensorBoard log, evaluation results
-(``--eval results.json ...``), and the commands that reproduce and continue it.
+machine, the learning curve from the TensorBoard log (with ``--parent RUN``: also the logs
+of the runs it continues), evaluation results (``--eval results.json ...``), and the
+commands that reproduce and continue it.
 """
 
 from __future__ import annotations
@@ -47,10 +48,26 @@ def _write_text_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def lineage_scalars(runs: list[Path]) -> dict[str, list[tuple[int, float]]]:
+    """Scalars of a run continued from others (``runs`` oldest first, e.g. a fine-tuning run
+    started with ``resume_from`` a checkpoint of its parent): each run's log counts up to the
+    iteration where the next run's log begins."""
+    logs = [read_scalars(r) for r in runs]
+    starts = [min((it for series in log.values() for it, _ in series), default=0) for log in logs]
+    merged: dict[str, list[tuple[int, float]]] = {}
+    for k, log in enumerate(logs):
+        until = starts[k + 1] if k + 1 < len(logs) else float("inf")
+        for tag, series in log.items():
+            merged.setdefault(tag, []).extend((it, v) for it, v in series if it < until)
+    return merged
+
+
 def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path | None = None,
-         checkpoint: Path | None = None) -> dict:
+         checkpoint: Path | None = None, parents: list[Path] = ()) -> dict:
     """Copy the run's latest checkpoint (or ``checkpoint``) and config to ``out`` with CARD.md
-    and card.json; ``notes``: a markdown file put into the card under its header (history, status)."""
+    and card.json; ``notes``: a markdown file put into the card under its header (history, status);
+    ``parents``: the runs this one continues (oldest first), whose logs give the curve and wall
+    time before it."""
     ckpt = Path(checkpoint) if checkpoint is not None else latest_checkpoint(run)
     if ckpt is None or not ckpt.is_file():
         raise FileNotFoundError(f"{checkpoint or run}: no model_<it>.pt")
@@ -60,7 +77,7 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
     out.mkdir(parents=True, exist_ok=True)
     _copy_atomic(ckpt, out / "model.pt")
     _copy_atomic(run / "config.yaml", out / "config.yaml")
-    scalars = read_scalars(run)
+    scalars = lineage_scalars([*map(Path, parents), run])
     coll = dict(scalars.get("Perf/collection_time", []))
     learn = dict(scalars.get("Perf/learning_time", []))
     wall = {}
@@ -116,8 +133,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--every", type=int, default=50, help="learning-curve rows every N iterations")
     parser.add_argument("--notes", type=Path, help="markdown put into CARD.md (history, status)")
     parser.add_argument("--checkpoint", type=Path, help="a model_<it>.pt of the run (default: the latest)")
+    parser.add_argument("--parent", type=Path, action="append", default=[],
+                        help="a run this one continues (resume_from); repeat, oldest first")
     args = parser.parse_args(argv)
-    card = ship(args.run, args.out, args.eval, args.every, args.notes, args.checkpoint)
+    card = ship(args.run, args.out, args.eval, args.every, args.notes, args.checkpoint, args.parent)
     print(f"shipped {card['checkpoint']} -> {args.out} ({card['iterations']} iterations)")
 
 

@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 import torch
 
 from ceer_envs import make_vec_env
@@ -40,6 +41,20 @@ def test_train_then_resume(tmp_path):
     cont = _train(other, 5, f"resume_from={run / 'model_3.pt'}")
     assert cont.returncode == 0, cont.stderr[-2000:]
     assert "(4 iterations done)" in cont.stdout and latest_checkpoint(other).name == "model_4.pt"
+    # its card counts the parent's iterations and wall time too
+    from ceer_rl.ship import lineage_scalars, read_scalars, ship
+
+    def wall(scalars, iterations):
+        return sum(v for tag in ("Perf/collection_time", "Perf/learning_time") for it, v in scalars[tag]
+                   if it in iterations)
+
+    card = ship(other, tmp_path / "card", [], every=1, parents=[run])
+    merged = lineage_scalars([run, other])
+    assert [it for it, _ in merged["Perf/collection_time"]] == [0, 1, 2, 3, 4]
+    assert card["iterations"] == 5
+    expected = wall(read_scalars(run), range(4)) + wall(read_scalars(other), [4])
+    assert card["train_wall_s"] == pytest.approx(expected, abs=0.1)
+    assert ship(other, tmp_path / "alone", [])["train_wall_s"] == pytest.approx(wall(read_scalars(other), [4]), abs=0.1)
 
 
 def test_rsl_env_hands_out_fresh_observations():
