@@ -2,10 +2,13 @@
 
   ceer-eval tracking --policy PATH --motions PATH... [--pushes off|default]
                      [--episodes N] [--seed S] [--out DIR] [--num-envs N]
+  ceer-eval tracking --policy PATH --split held_out ...   (the manifest's floor clips of a split)
 
 ``--policy``: a checkpoint file (``model_*.pt``) or a folder holding ``model.pt`` (or
 the latest ``model_<it>.pt``) and the run's ``config.yaml``. ``--motions``: clips or
-folders of clips, any npz in the format (not only the library's). ``--episodes``:
+folders of clips, any npz in the format (not only the library's); ``--split train|held_out``
+instead: the floor clips of that split in ``motion_data/manifest.yaml`` (fetched and
+retargeted into the library by ``make assets``). ``--episodes``:
 rollouts in total, spread over the clips in turn, each from the clip's start to its
 end or a fall. A fall: the pelvis height or tilt is off the reference's (the training
 terminations ``anchor_height``, ``anchor_orientation``) or the simulation went unstable;
@@ -31,6 +34,8 @@ from omegaconf import OmegaConf
 
 from ceer_envs import math_np
 from ceer_envs.mdp import state
+from ceer_envs.mdp.motion_reference import default_manifest
+from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
 from ceer_rl.config import make_env, runner_cfg
 from ceer_rl.metrics import EpisodeTrace, summarize
 from ceer_rl.rsl_adapter import RslVecEnv, latest_checkpoint, load_policy
@@ -126,6 +131,16 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
     return result
 
 
+def split_clips(split: str) -> list[Path]:
+    """The library files of the manifest's floor clips of ``split`` (all of them must exist)."""
+    paths = clip_paths(read_manifest(default_manifest()), split=split)
+    missing = [str(p) for p in paths if not p.is_file()]
+    if missing:
+        raise FileNotFoundError(f"--split {split}: {len(missing)} clips of {default_manifest()} are not in the "
+                                f"library (first: {missing[0]}); run `make assets`")
+    return paths
+
+
 def markdown_table(result: dict) -> str:
     cols = ("episodes", "ee_pos_rmse_m", "ee_pos_std_m", "ee_rot_err_rad", "ee_rot_std_rad", "ee_jerk_rms",
             "joint_rmse_rad", "fall_rate", "ee_lost_rate")
@@ -158,7 +173,9 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="cmd", required=True)
     p = sub.add_parser("tracking", help="whole-body tracking of clips (teacher)")
     p.add_argument("--policy", type=Path, required=True)
-    p.add_argument("--motions", type=Path, nargs="+", required=True)
+    clips = p.add_mutually_exclusive_group(required=True)
+    clips.add_argument("--motions", type=Path, nargs="+")
+    clips.add_argument("--split", choices=SPLITS, help="the manifest's floor clips of this split")
     p.add_argument("--pushes", choices=("off", "default"), default="default")
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
@@ -167,7 +184,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     try:
-        result = evaluate_tracking(args.policy, args.motions, args.pushes, args.episodes, args.seed, args.num_envs)
+        motions = args.motions or split_clips(args.split)
+        result = evaluate_tracking(args.policy, motions, args.pushes, args.episodes, args.seed, args.num_envs)
     except (FileNotFoundError, ValueError, KeyError) as exc:
         print(f"ceer-eval: error: {exc}", file=sys.stderr)
         return 1

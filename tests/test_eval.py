@@ -87,3 +87,25 @@ def test_ceer_eval_missing_config_is_a_clear_error(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "ceer_rl.eval", "tracking", "--policy", str(tmp_path),
                            "--motions", str(tmp_path)], capture_output=True, text=True)
     assert proc.returncode == 1 and "config.yaml" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_split_names_the_manifests_floor_clips():
+    from ceer_envs.mdp.motion_reference import default_manifest
+    from ceer_envs.motion.manifest import read_manifest
+    from ceer_rl.eval import split_clips
+
+    held = split_clips("held_out")
+    manifest = read_manifest(default_manifest())
+    expected = {c["id"] for c in manifest["clips"] if c["split"] == "held_out" and c.get("scene", "floor") == "floor"}
+    assert {f"{p.parent.name}/{p.stem}" for p in held} == expected and all(p.is_file() for p in held)
+    assert "climb/mocap_climb_seq_4_00" not in {f"{p.parent.name}/{p.stem}" for p in held}  # scene: boxes
+
+
+def test_split_with_a_missing_clip_says_so(tmp_path, monkeypatch, capsys):
+    from ceer_rl.eval import main
+
+    monkeypatch.setenv("CEER_CACHE_DIR", str(tmp_path))  # an empty library
+    assert main(["tracking", "--policy", str(tmp_path), "--split", "held_out"]) == 1
+    err = capsys.readouterr().err
+    assert "--split held_out" in err and "manifest.yaml" in err and "make assets" in err
+
