@@ -7,6 +7,7 @@ env:
     split: train
     skip_categories:
     - Recovery
+    mirrored_clips: false
     forces: true
     randomize: true
     push_speed_m_s: 0.5
@@ -89,6 +90,7 @@ resume: true
 run_dir: runs/teacher/default
 resume_from: null
 torch_threads: 1
+symmetry: false
 learner_threads: 0
 stage:
   name: teacher
