@@ -75,6 +75,7 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
     tk.push_speed_m_s = tk.push_speed_m_s if pushes == "default" else 0.0
     tk.episode_length_s = 1e6  # the clip's end ends an episode
     tk.terminate_on_tracking_error = False  # only falls (and the clip's end) end an episode
+    tk.bin_failures = None  # the playlist plays clips in turn: no adaptive bins
     tk.mirrored_clips = False  # the clips asked for, as they are
     cfg.env.obs_noise = False
     n = max(1, min(num_envs, episodes))

@@ -14,3 +14,4 @@ task_kwargs:
   action_history: 2
   episode_length_s: 10.0
   terminate_on_tracking_error: true  # end an episode when a hand or foot strays (off in ceer-eval)
+  bin_failures: null  # terminations that count as failures for the adaptive bins (null: all), e.g. [anchor_height, anchor_orientation]

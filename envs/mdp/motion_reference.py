@@ -59,8 +59,11 @@ def load_library(motions: list[str] | None, split: str | None, manifest: str | N
 class MotionReference(Component):
     def __init__(self, env: CeerVectorEnv, motions: list[str] | None = None, split: str | None = "train",
                  manifest: str | None = None, bin_s: float = 1.0, skip_categories: tuple[str, ...] = (),
-                 mirrored: bool = False) -> None:
+                 mirrored: bool = False, failure_terms: tuple[str, ...] | None = None) -> None:
+        """``failure_terms``: the termination terms that count as an episode's failure for the
+        adaptive bins (None: any failure termination)."""
         self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored)
+        self.failure_terms = failure_terms
         lib_bodies = self.library.body_names
         model_bodies = tuple(env.model.body(i).name for i in range(1, env.model.nbody))
         if lib_bodies != model_bodies:
@@ -95,7 +98,7 @@ class MotionReference(Component):
         finished = ids[env.episode_length[ids] > 0]
         if len(finished) and self.playlist is None:
             self.library.update_failures(self.clip_ids[finished], self.start_times_s[finished],
-                                         env.terminated[finished])
+                                         self._failed(env, finished))
         if self.playlist is not None:
             k = np.arange(self._next_episode, self._next_episode + len(ids))
             self._next_episode += len(ids)
@@ -108,6 +111,14 @@ class MotionReference(Component):
         self.clip_ids[ids] = clips
         self.times_s[ids] = times
         self.start_times_s[ids] = times
+
+    def _failed(self, env: CeerVectorEnv, ids: np.ndarray) -> np.ndarray:
+        if self.failure_terms is None:
+            return env.terminated[ids]
+        failed = env.unstable[ids].copy()
+        for name in self.failure_terms:
+            failed |= env.terminations.masks[name][ids]
+        return failed
 
     def reference_state(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Robot qpos (n, 36) and qvel (n, 35) of the raw reference of worlds ``ids``."""

@@ -35,6 +35,7 @@ def make_track_cfg(
     action_history: int = 2,
     episode_length_s: float = 10.0,
     terminate_on_tracking_error: bool = True,
+    bin_failures: tuple[str, ...] | None = None,
 ) -> EnvCfg:
     """The tracking task. ``motions``: clip files/folders (default: the manifest's ``split``).
 
@@ -46,6 +47,9 @@ def make_track_cfg(
     ``terminate_on_tracking_error``: end episodes when a foot or hand strays from its target
     (training's early termination). Evaluation turns it off so that an episode ends only by a
     fall (pelvis height or tilt off the reference), the clip's end or the time limit.
+    ``bin_failures``: the termination terms whose episodes count as failures for the adaptive
+    sampling bins, e.g. ``("anchor_height", "anchor_orientation")`` for falls only (None: every
+    failure termination; an unstable simulation always counts).
     """
     proprio = proprio_group(joint_pos_history, action_history)
     ref_joints = {
@@ -95,12 +99,19 @@ def make_track_cfg(
     if terminate_on_tracking_error:
         terminations["foot_height"] = TerminationTerm(trk.foot_height_deviation, params={"max_m": 0.25})
         terminations["ee_deviation"] = TerminationTerm(trk.ee_deviation, params={"max_m": 0.4})
+    if bin_failures is not None:
+        allowed = [k for k, t in terminations.items() if not t.time_out]
+        unknown = [k for k in bin_failures if k not in allowed]
+        if unknown:
+            raise ValueError(f"bin_failures: {unknown} are not failure terminations of this task; "
+                             f"expected some of {allowed}")
     metrics = {name: Term(fn) for name, fn in (("ee_error_m", trk.ee_error_m), ("anchor_error_m", trk.anchor_error_m),
                                                 ("joint_error_rad", trk.joint_error_rad),
                                                 ("external_force_n", trk.external_force_n))}
     components = {"motion": make_motion_reference(motions=motions, split=split, manifest=manifest,
                                                   skip_categories=tuple(skip_categories),
-                                                  mirrored=mirrored_clips)}
+                                                  mirrored=mirrored_clips,
+                                                  failure_terms=None if bin_failures is None else tuple(bin_failures))}
     if randomize:
         components["randomization"] = make_randomization(RandomizationCfg())
     components["forces"] = make_spring_forces(ForceCfg(), enabled=forces)
