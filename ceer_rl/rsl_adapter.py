@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import copy
+import math
 import os
 import re
 import weakref
@@ -185,6 +186,26 @@ def resume(runner: CeerRunner, checkpoint: Path) -> int:
             group["lr"] = runner.alg.learning_rate
     runner.current_learning_iteration += 1
     return runner.current_learning_iteration
+
+
+def scale_action_std(runner: CeerRunner, factor: float) -> torch.Tensor:
+    """Multiply the actor's action std by ``factor`` (> 0), in place; return the new std.
+
+    For a fine-tuning run that should explore less than the run it starts from. Works on
+    rsl-rl's Gaussian distribution with either std parameterisation ("scalar" or "log").
+    """
+    if not factor > 0:
+        raise ValueError(f"resume_from_std_scale={factor}: expected a number > 0")
+    dist = runner.alg.actor.distribution
+    with torch.no_grad():
+        if getattr(dist, "std_type", None) == "scalar":
+            dist.std_param.mul_(factor)
+            return dist.std_param.detach().clone()
+        if getattr(dist, "std_type", None) == "log":
+            dist.log_std_param.add_(math.log(factor))
+            return dist.log_std_param.detach().exp()
+    raise ValueError(f"resume_from_std_scale: the actor's distribution {type(dist).__name__} has no "
+                     "scalar or log std parameter to scale")
 
 
 def load_policy(checkpoint: Path, env: CeerVectorEnv, train_cfg: dict):

@@ -5,7 +5,9 @@ logs and atomic checkpoints ``model_<it>.pt``. Running the same command again
 resumes from the latest checkpoint (``resume=true``), so a killed run loses at most
 one save interval. ``max_iterations`` is the total, not the number still to run.
 ``resume_from=PATH`` starts an empty run folder from a checkpoint file (models,
-optimizer and iteration count), e.g. a committed one on a fresh machine.
+optimizer and iteration count), e.g. a committed one on a fresh machine;
+``resume_from_std_scale=F`` multiplies its action std by F at that start (a fine-tuning
+run that explores less), once: resuming the new run folder later keeps its own std.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from ceer_rl.config import make_env, runner_cfg
-from ceer_rl.rsl_adapter import latest_checkpoint, make_runner, resume
+from ceer_rl.rsl_adapter import latest_checkpoint, make_runner, resume, scale_action_std
 
 
 def _write_resolved_config(cfg: DictConfig, run_dir: Path) -> None:
@@ -47,7 +49,8 @@ def train(cfg: DictConfig) -> Path:
 
     start = 0
     ckpt = latest_checkpoint(run_dir) if cfg.resume else None
-    if ckpt is None and cfg.get("resume_from"):
+    from_other_run = ckpt is None and bool(cfg.get("resume_from"))
+    if from_other_run:
         # a fresh run folder continuing a committed checkpoint (e.g. checkpoints/teacher/model.pt)
         ckpt = Path(cfg.resume_from).expanduser()
         if not ckpt.is_file():
@@ -55,6 +58,10 @@ def train(cfg: DictConfig) -> Path:
     if ckpt is not None:
         start = resume(runner, ckpt)
         print(f"[ceer-train] resumed from {ckpt} ({start} iterations done)", flush=True)
+    std_scale = float(cfg.get("resume_from_std_scale", 1.0))
+    if from_other_run and std_scale != 1.0:
+        std = scale_action_std(runner, std_scale)
+        print(f"[ceer-train] action std x{std_scale:g}: mean {std.mean():.3f}", flush=True)
     remaining = int(cfg.max_iterations) - start
     if remaining <= 0:
         print(f"[ceer-train] {run_dir} already has {start} of {cfg.max_iterations} iterations; nothing to do")

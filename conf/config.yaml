@@ -17,6 +17,9 @@ resume: true
 run_dir: runs/${stage.name}/${run_name}
 # a checkpoint file to continue from when run_dir holds none (e.g. checkpoints/teacher/model.pt)
 resume_from: null
+# with resume_from: multiply the policy's action std by this at the start (< 1: a fine-tuning
+# run explores less); applied once, when the run folder is empty, never on a resume of the run
+resume_from_std_scale: 1.0
 torch_threads: 1    # torch threads while collecting rollouts (policy inference on small batches)
 symmetry: false    # true: PPO also learns from the left-right mirror of every sample (ceer_envs/mirror.py)
 learner_threads: 0  # torch threads for PPO's update, 0: every core (BENCHMARKS.md: split threads)

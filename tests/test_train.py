@@ -47,9 +47,22 @@ def test_train_then_resume(tmp_path):
     assert "nothing to do" in done.stdout
     # a fresh folder continues from a checkpoint file
     other = tmp_path / "other"
-    cont = _train(other, 5, f"resume_from={run / 'model_3.pt'}")
+    cont = _train(other, 5, f"resume_from={run / 'model_3.pt'}", "resume_from_std_scale=0.5")
     assert cont.returncode == 0, cont.stderr[-2000:]
     assert "(4 iterations done)" in cont.stdout and latest_checkpoint(other).name == "model_4.pt"
+    assert "action std x0.5" in cont.stdout
+
+    def action_std(path):
+        return torch.load(path, weights_only=False)["actor_state_dict"]["distribution.std_param"]
+
+    # the std was halved at the start (one PPO update since moves it by about the learning rate)
+    torch.testing.assert_close(action_std(other / "model_4.pt"), 0.5 * action_std(run / "model_3.pt"),
+                               rtol=0.05, atol=0.0)
+    # resuming the new run folder keeps its own std: the scale applies once
+    again = _train(other, 6, f"resume_from={run / 'model_3.pt'}", "resume_from_std_scale=0.5")
+    assert again.returncode == 0 and "action std x" not in again.stdout
+    torch.testing.assert_close(action_std(other / "model_5.pt"), action_std(other / "model_4.pt"),
+                               rtol=0.05, atol=0.0)
     # its card counts the parent's iterations and wall time too
     from ceer_rl.ship import lineage_scalars, read_scalars, ship
 
@@ -59,11 +72,12 @@ def test_train_then_resume(tmp_path):
 
     card = ship(other, tmp_path / "card", [], every=1, parents=[run])
     merged = lineage_scalars([run, other])
-    assert [it for it, _ in merged["Perf/collection_time"]] == [0, 1, 2, 3, 4]
-    assert card["iterations"] == 5
-    expected = wall(read_scalars(run), range(4)) + wall(read_scalars(other), [4])
+    assert [it for it, _ in merged["Perf/collection_time"]] == [0, 1, 2, 3, 4, 5]
+    assert card["iterations"] == 6
+    expected = wall(read_scalars(run), range(4)) + wall(read_scalars(other), [4, 5])
     assert card["train_wall_s"] == pytest.approx(expected, abs=0.1)
-    assert ship(other, tmp_path / "alone", [])["train_wall_s"] == pytest.approx(wall(read_scalars(other), [4]), abs=0.1)
+    assert ship(other, tmp_path / "alone", [])["train_wall_s"] == pytest.approx(wall(read_scalars(other), [4, 5]),
+                                                                                 abs=0.1)
 
 
 def test_rsl_env_hands_out_fresh_observations():
@@ -140,6 +154,21 @@ def test_resume_keeps_the_adapted_learning_rate_unless_the_schedule_is_fixed(tmp
     resume(fixed, tmp_path / "model_0.pt")
     assert fixed.alg.learning_rate == 5e-6
     assert all(g["lr"] == 5e-6 for g in fixed.alg.optimizer.param_groups)
+
+
+@pytest.mark.parametrize("std_type", ["scalar", "log"])
+def test_scale_action_std_multiplies_the_std_of_either_parameterisation(std_type):
+    from ceer_rl.rsl_adapter import make_runner, scale_action_std
+
+    env = make_vec_env("CEER/G1Stand-v0", num_envs=2, seed=0, nthread=1)
+    cfg = _tiny_rsl_cfg()
+    cfg["actor"]["distribution_cfg"]["std_type"] = std_type
+    runner = make_runner(env, cfg, log_dir=None)
+    std = scale_action_std(runner, 0.4)
+    torch.testing.assert_close(std, torch.full((env.num_actions,), 0.2))  # init_std 0.5 x 0.4
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="expected a number > 0"):
+            scale_action_std(runner, bad)
 
 
 def test_symmetry_augmentation_appends_the_mirrored_batch():
