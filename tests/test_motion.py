@@ -181,6 +181,20 @@ def test_adaptive_sampling_prefers_failing_bins(kin):
     assert p[7] == pytest.approx(0.8 + 0.02, abs=1e-6) and p[0] == pytest.approx(0.02)
 
 
+def test_uniform_ratio_sets_the_share_of_uniform_starts(kin):
+    from ceer_envs.motion.library import MotionLibrary
+
+    lib = MotionLibrary([_standing_clip(kin, frames=51)], bin_s=0.1, uniform_ratio=0.5)
+    lib.bin_failure_rate[:] = 0.0
+    lib.bin_failure_rate[[2, 7]] = [1.0, 0.5]  # failure mass 1.5
+    p = lib.bin_probabilities()
+    # 0.5 / 10 bins each, plus 0.5 x (1.0 or 0.5) / 1.5 for the two failing bins
+    assert p[0] == pytest.approx(0.05) and p[2] == pytest.approx(0.05 + 1 / 3) and p[7] == pytest.approx(0.05 + 1 / 6)
+    for bad in (-0.1, 1.5):
+        with pytest.raises(ValueError, match=r"uniform_ratio=.*expected a share in \[0, 1\]"):
+            MotionLibrary([_standing_clip(kin, frames=11)], uniform_ratio=bad)
+
+
 def test_failure_rate_by_group(kin):
     from ceer_envs.motion.library import MotionLibrary
 

@@ -14,4 +14,5 @@ task_kwargs:
   action_history: 2
   episode_length_s: 10.0
   terminate_on_tracking_error: true  # end an episode when a hand or foot strays (off in ceer-eval)
+  bin_uniform_ratio: 0.1  # share of episodes started in a uniformly drawn bin (the rest follow the bins' failure rates)
   bin_failures: null  # terminations that count as failures for the adaptive bins (null: all), e.g. [anchor_height, anchor_orientation]

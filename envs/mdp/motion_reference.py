@@ -40,11 +40,15 @@ def default_manifest() -> Path:
 
 
 def load_library(motions: list[str] | None, split: str | None, manifest: str | None,
-                 bin_s: float, skip_categories: tuple[str, ...] = (), mirrored: bool = False) -> MotionLibrary:
+                 bin_s: float, skip_categories: tuple[str, ...] = (), mirrored: bool = False,
+                 uniform_ratio: float = 0.1) -> MotionLibrary:
     """``motions``: explicit files/folders; else the manifest's floor clips of ``split`` in the
-    library cache, less those of ``skip_categories``; ``mirrored``: with their mirror images."""
+    library cache, less those of ``skip_categories``; ``mirrored``: with their mirror images.
+    ``uniform_ratio``: the share of episodes that start in a uniformly drawn bin (the rest
+    in proportion to the bins' failure rates)."""
     if motions:
-        return MotionLibrary.from_paths([Path(m).expanduser() for m in motions], mirrored=mirrored, bin_s=bin_s)
+        return MotionLibrary.from_paths([Path(m).expanduser() for m in motions], mirrored=mirrored, bin_s=bin_s,
+                                        uniform_ratio=uniform_ratio)
     path = Path(manifest) if manifest else default_manifest()
     if not path.exists():
         raise FileNotFoundError(f"{path}: no motion manifest; pass motions=[...] or run `ceer-motions manifest`")
@@ -53,16 +57,18 @@ def load_library(motions: list[str] | None, split: str | None, manifest: str | N
     if missing:
         raise FileNotFoundError(f"{len(missing)} clips of {path} are not in {library_dir()} (first: {missing[0]}); "
                                 "run `ceer-motions fetch` and `ceer-motions generate --minutes 30`")
-    return MotionLibrary.from_paths(files, mirrored=mirrored, bin_s=bin_s)
+    return MotionLibrary.from_paths(files, mirrored=mirrored, bin_s=bin_s, uniform_ratio=uniform_ratio)
 
 
 class MotionReference(Component):
     def __init__(self, env: CeerVectorEnv, motions: list[str] | None = None, split: str | None = "train",
                  manifest: str | None = None, bin_s: float = 1.0, skip_categories: tuple[str, ...] = (),
-                 mirrored: bool = False, failure_terms: tuple[str, ...] | None = None) -> None:
+                 mirrored: bool = False, failure_terms: tuple[str, ...] | None = None,
+                 uniform_ratio: float = 0.1) -> None:
         """``failure_terms``: the termination terms that count as an episode's failure for the
-        adaptive bins (None: any failure termination)."""
-        self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored)
+        adaptive bins (None: any failure termination); ``uniform_ratio``: the share of episodes
+        started in a uniformly drawn bin."""
+        self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored, uniform_ratio)
         self.failure_terms = failure_terms
         lib_bodies = self.library.body_names
         model_bodies = tuple(env.model.body(i).name for i in range(1, env.model.nbody))

@@ -38,6 +38,9 @@ class MotionLibrary:
         :meth:`failure_rate_by_group`."""
         if not clips:
             raise ValueError("MotionLibrary needs at least one clip")
+        if not 0.0 <= uniform_ratio <= 1.0:
+            raise ValueError(f"uniform_ratio={uniform_ratio}: expected a share in [0, 1] of the episodes "
+                             "started in bins drawn uniformly")
         self.fps = clips[0].fps
         self.body_names = clips[0].body_names
         for c in clips:

@@ -36,6 +36,7 @@ def make_track_cfg(
     episode_length_s: float = 10.0,
     terminate_on_tracking_error: bool = True,
     bin_failures: tuple[str, ...] | None = None,
+    bin_uniform_ratio: float = 0.1,
 ) -> EnvCfg:
     """The tracking task. ``motions``: clip files/folders (default: the manifest's ``split``).
 
@@ -50,6 +51,9 @@ def make_track_cfg(
     ``bin_failures``: the termination terms whose episodes count as failures for the adaptive
     sampling bins, e.g. ``("anchor_height", "anchor_orientation")`` for falls only (None: every
     failure termination; an unstable simulation always counts).
+    ``bin_uniform_ratio``: the share of episodes that start in a uniformly drawn bin; the rest
+    start in proportion to the bins' failure rates, so a few bins that always fail can take
+    most of the rest.
     """
     proprio = proprio_group(joint_pos_history, action_history)
     ref_joints = {
@@ -111,7 +115,8 @@ def make_track_cfg(
     components = {"motion": make_motion_reference(motions=motions, split=split, manifest=manifest,
                                                   skip_categories=tuple(skip_categories),
                                                   mirrored=mirrored_clips,
-                                                  failure_terms=None if bin_failures is None else tuple(bin_failures))}
+                                                  failure_terms=None if bin_failures is None else tuple(bin_failures),
+                                                  uniform_ratio=bin_uniform_ratio)}
     if randomize:
         components["randomization"] = make_randomization(RandomizationCfg())
     components["forces"] = make_spring_forces(ForceCfg(), enabled=forces)
