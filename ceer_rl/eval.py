@@ -3,6 +3,7 @@
   ceer-eval tracking --policy PATH --motions PATH... [--pushes off|default]
                      [--episodes N] [--seed S] [--out DIR] [--num-envs N]
   ceer-eval tracking --policy PATH --split held_out ...   (the manifest's floor clips of a split)
+  ceer-eval bins --policy PATH [--top N] [--out DIR]       (where a run starts its episodes)
 
 ``--policy``: a checkpoint file (``model_*.pt``) or a folder holding ``model.pt`` (or
 the latest ``model_<it>.pt``) and the run's ``config.yaml``. ``--motions``: clips or
@@ -182,8 +183,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--num-envs", type=int, default=16, help="worlds simulated at once")
     p.add_argument("--out", type=Path, default=Path("eval_out"))
+    b = sub.add_parser("bins", help="which clips a tracking run starts its episodes in (a checkpoint's adaptive bins)")
+    b.add_argument("--policy", type=Path, required=True)
+    b.add_argument("--top", type=int, default=10, help="clips listed, by share of episodes")
+    b.add_argument("--out", type=Path, default=None, help="also write DIR/bins.json")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
+    if args.cmd == "bins":
+        return _bins_main(args)
     try:
         motions = args.motions or split_clips(args.split)
         result = evaluate_tracking(args.policy, motions, args.pushes, args.episodes, args.seed, args.num_envs)
@@ -193,6 +200,22 @@ def main(argv: list[str] | None = None) -> int:
     print(markdown_table(result))
     write_json_atomic(result, args.out / "results.json")
     print(f"\nwrote {args.out / 'results.json'}")
+    return 0
+
+
+def _bins_main(args) -> int:
+    from ceer_rl.bins_report import bins_report, format_report
+
+    try:
+        ckpt, config = resolve_policy(args.policy)
+        report = bins_report(ckpt, config, top=args.top)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"ceer-eval: error: {exc}", file=sys.stderr)
+        return 1
+    print(format_report(report))
+    if args.out is not None:
+        write_json_atomic(report, args.out / "bins.json")
+        print(f"\nwrote {args.out / 'bins.json'}")
     return 0
 
 

@@ -109,3 +109,48 @@ def test_split_with_a_missing_clip_says_so(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert "--split held_out" in err and "manifest.yaml" in err and "make assets" in err
 
+
+
+def _bins_checkpoint(folder, config_text, env_state):
+    import torch
+
+    folder.mkdir()
+    (folder / "config.yaml").write_text(config_text)
+    torch.save({"iter": 41, **({"env_state": env_state} if env_state is not None else {})}, folder / "model_41.pt")
+    return folder
+
+
+def test_ceer_eval_bins_reports_where_episodes_start(tmp_path, capsys):
+    from ceer_rl.eval import main
+
+    # clip a: 2 bins (rates 1.0, 0.0), clip b: 3 bins (0.0, 0.0, 0.5); failure mass 1.5
+    state = {"motion": {"library": {"clip_names": ["a", "b"], "clip_bins": [2, 3],
+                                    "bin_failure_rate": [1.0, 0.0, 0.0, 0.0, 0.5]}}}
+    run = _bins_checkpoint(tmp_path / "run", "env:\n  task_kwargs:\n    bin_uniform_ratio: 0.5\n", state)
+    assert main(["bins", "--policy", str(run), "--out", str(tmp_path / "out")]) == 0
+    report = json.loads((tmp_path / "out" / "bins.json").read_text())
+    # each bin: 0.5 / 5 = 0.1, plus 0.5 x rate / 1.5
+    assert report["iteration"] == 41 and report["bins"] == 5 and report["always_failing_bins"] == 1
+    assert report["always_failing_share"] == pytest.approx(0.1 + 1 / 3)
+    a, b = report["top_clips"]
+    assert (a["clip"], b["clip"]) == ("a", "b")
+    assert a["episode_share"] == pytest.approx(0.2 + 1 / 3) and b["episode_share"] == pytest.approx(0.3 + 1 / 6)
+    assert b["mean_failure_rate"] == pytest.approx(0.5 / 3)
+    assert "taking 43.3% of the episodes" in capsys.readouterr().out
+    # a config written before the option: the library's default ratio 0.1
+    old = _bins_checkpoint(tmp_path / "old", "env:\n  task_kwargs: {}\n", state)
+    assert main(["bins", "--policy", str(old), "--out", str(tmp_path / "out_old")]) == 0
+    report = json.loads((tmp_path / "out_old" / "bins.json").read_text())
+    assert report["uniform_ratio"] == 0.1 and report["always_failing_share"] == pytest.approx(0.02 + 0.9 / 1.5)
+
+
+def test_ceer_eval_bins_without_env_state_is_a_clear_error(tmp_path, capsys):
+    from ceer_rl.eval import main
+
+    run = _bins_checkpoint(tmp_path / "run", "env: {}\n", None)
+    assert main(["bins", "--policy", str(run)]) == 1
+    assert "model_41.pt: no env_state.motion.library" in capsys.readouterr().err
+    bad = {"motion": {"library": {"clip_names": ["a"], "clip_bins": [2], "bin_failure_rate": [0.0]}}}
+    run = _bins_checkpoint(tmp_path / "bad", "env: {}\n", bad)
+    assert main(["bins", "--policy", str(run)]) == 1
+    assert "1 clips with 2 bins but 1 failure rates" in capsys.readouterr().err

@@ -31,6 +31,15 @@ class MotionFrame:
     body_ang_vel_w: np.ndarray
 
 
+def bin_probabilities(failure_rate: np.ndarray, uniform_ratio: float) -> np.ndarray:
+    """Probability that an episode starts in each bin: ``uniform_ratio`` spread evenly, the
+    rest in proportion to the bins' failure rates (evenly too while none has failed)."""
+    nb = len(failure_rate)
+    total = failure_rate.sum()
+    weighted = failure_rate / total if total > 0 else np.full(nb, 1.0 / nb)
+    return (1.0 - uniform_ratio) * weighted + uniform_ratio / nb
+
+
 class MotionLibrary:
     def __init__(self, clips: list[MotionClip], bin_s: float = 1.0, uniform_ratio: float = 0.1,
                  failure_ema: float = 0.1, groups: list[str] | None = None) -> None:
@@ -121,10 +130,7 @@ class MotionLibrary:
         return len(self.names)
 
     def bin_probabilities(self) -> np.ndarray:
-        nb = len(self.bin_clip)
-        total = self.bin_failure_rate.sum()
-        weighted = self.bin_failure_rate / total if total > 0 else np.full(nb, 1.0 / nb)
-        return (1.0 - self.uniform_ratio) * weighted + self.uniform_ratio / nb
+        return bin_probabilities(self.bin_failure_rate, self.uniform_ratio)
 
     def sample(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """Start points of n episodes: (clip ids (n,), times in s (n,))."""
