@@ -158,7 +158,9 @@ def markdown_table(result: dict) -> str:
     lines.append("episode ends: " + ", ".join(f"{k} {v}" for k, v in result["ends"].items()))
     falls = [f"{name} at {', '.join(f'{t:g}' for t in r['fall_times_s'])} s"
              for name, r in result["per_clip"].items() if r["fall_times_s"]]
-    lines.append(f"falls per minute: {result['falls_per_min']:.3g}" + ("; " + "; ".join(falls) if falls else ""))
+    lo, hi = result["fall_rate_ci95"]
+    lines.append(f"fall rate {result['fall_rate']:.3g} (95% interval {lo:.3g}-{hi:.3g}); "
+                 f"falls per minute: {result['falls_per_min']:.3g}" + ("; " + "; ".join(falls) if falls else ""))
     return "\n".join(lines)
 
 

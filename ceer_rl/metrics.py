@@ -10,7 +10,9 @@ a failure termination (a fall). EE lost rate: the fraction of episodes in which 
 ever farther than ``EE_LOST_M`` from its target. ``ends``: episodes per end reason.
 ``fall_times_s``: when each fall happened (s after the episode's start, in order of the
 episodes); ``falls_per_min``: falls per minute of evaluated motion (clips differ in length,
-and so does an episode's chance to fall).
+and so does an episode's chance to fall); ``fall_rate_ci95``: the Wilson score interval of the
+fall rate at 95% (with 45 episodes, 4 falls give 0.035-0.21: checkpoints this close need
+hundreds of episodes to rank).
 """
 
 from __future__ import annotations
@@ -20,6 +22,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 EE_LOST_M = 0.4
+Z_95 = 1.959964  # two-sided 95% quantile of the standard normal
+
+
+def wilson_interval(k: int, n: int, z: float = Z_95) -> tuple[float, float]:
+    """Wilson score interval of a proportion: ``k`` successes in ``n`` trials."""
+    if n <= 0:
+        raise ValueError(f"wilson_interval: n={n}, expected at least one trial")
+    p, z2 = k / n, z * z
+    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = z / (1 + z2 / n) * np.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
+    return float(max(0.0, centre - half)), float(min(1.0, centre + half))
 
 
 @dataclass
@@ -60,6 +73,7 @@ def summarize(traces: list[EpisodeTrace]) -> dict:
         "ee_jerk_rms": float(np.sqrt(np.mean(jerk**2))) if len(jerk) else 0.0,
         "joint_rmse_rad": float(np.sqrt(np.mean(joints**2))),
         "fall_rate": float(np.mean([t.fell for t in traces])),
+        "fall_rate_ci95": list(wilson_interval(sum(t.fell for t in traces), len(traces))),
         "ee_lost_rate": float(np.mean([np.max(t.ee_pos_err_m) > EE_LOST_M for t in traces])),
         "ends": {end: sum(t.end == end for t in traces) for end in sorted({t.end for t in traces})},
         "fall_times_s": [round(len(t.ee_pos_err_m) * t.dt, 2) for t in traces if t.fell],

@@ -39,6 +39,8 @@ def test_summary_pools_frames():
     assert r["ends"] == {"anchor_height": 1, "clip_end": 1}
     assert r["fall_times_s"] == [0.02]  # a fell after its one frame of 20 ms
     assert r["falls_per_min"] == pytest.approx(1 / (0.04 / 60))  # one fall in two frames of 20 ms
+    # Wilson, 1 of 2: centre (0.5 + z^2/4) / (1 + z^2/2) = 0.5, half z / (1 + z^2/2) sqrt(1/8 + z^2/16)
+    assert r["fall_rate_ci95"] == pytest.approx([0.0945, 0.9055], abs=1e-4)
     with pytest.raises(ValueError):
         summarize([])
 
@@ -80,6 +82,18 @@ def test_ceer_eval_tracking_end_to_end(tmp_path):
     assert len(result["fall_times_s"]) == round(3 * result["fall_rate"])
     # evaluation ends episodes only by falls: the hand and foot deviation terminations are off
     assert set(result["ends"]) <= {"clip_end", "anchor_height", "anchor_orientation", "unstable"}
+
+
+def test_wilson_interval_on_hand_worked_counts():
+    from ceer_rl.metrics import wilson_interval
+
+    lo, hi = wilson_interval(0, 45)  # no falls: [0, z^2 / (n + z^2)]
+    assert lo == 0.0 and hi == pytest.approx(3.8415 / 48.8415, abs=1e-4)
+    assert wilson_interval(45, 45)[1] == pytest.approx(1.0)
+    lo, hi = wilson_interval(16, 90)
+    assert lo < 16 / 90 < hi and lo == pytest.approx(0.1124, abs=1e-3) and hi == pytest.approx(0.2696, abs=1e-3)
+    with pytest.raises(ValueError, match="n=0"):
+        wilson_interval(0, 0)
 
 
 def test_ceer_eval_missing_config_is_a_clear_error(tmp_path):
