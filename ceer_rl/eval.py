@@ -1,6 +1,6 @@
 """``ceer-eval``: evaluate policies on the CEER tasks.
 
-  ceer-eval tracking --policy PATH --motions PATH... [--pushes off|default]
+  ceer-eval tracking --policy PATH --motions PATH... [--pushes off|default|springs|kicks]
                      [--episodes N] [--seed S] [--out DIR] [--num-envs N]
   ceer-eval tracking --policy PATH --split held_out ...   (the manifest's floor clips of a split)
   ceer-eval bins --policy PATH [--top N] [--out DIR]       (where a run starts its episodes)
@@ -16,7 +16,7 @@ terminations ``anchor_height``, ``anchor_orientation``) or the simulation went u
 the hand and foot deviation terminations of training are off, so a stray hand is measured
 (``ee_lost_rate``: episodes with a hand > 0.4 m from its target) rather than ending the
 episode. Each episode's end reason is counted in ``ends``. Pushes ``default``: the spring
-forces and pelvis kicks of training; ``off``: neither. Evaluation has no observation noise and no domain randomisation.
+forces and pelvis kicks of training; ``springs`` or ``kicks``: only one of them; ``off``: neither. Evaluation has no observation noise and no domain randomisation.
 Prints a markdown table; writes ``DIR/results.json`` atomically.
 """
 
@@ -42,6 +42,9 @@ from ceer_rl.metrics import EpisodeTrace, summarize
 from ceer_rl.rsl_adapter import RslVecEnv, latest_checkpoint, load_policy
 
 FAILURE_TERMS_EXCLUDED = ("time_out", "motion_end")
+PUSH_MODES = ("off", "default", "springs", "kicks")
+"""``--pushes``: off: neither disturbance; default: the spring forces at the hands and
+torso and the pelvis kicks of training; springs / kicks: only one of the two (which one fells it)."""
 
 
 def resolve_policy(path: Path) -> tuple[Path, Path]:
@@ -62,23 +65,32 @@ def resolve_policy(path: Path) -> tuple[Path, Path]:
     return ckpt, config
 
 
-def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default", episodes: int = 20,
-                      seed: int = 0, num_envs: int = 16) -> dict:
-    ckpt, config_path = resolve_policy(policy)
-    cfg = OmegaConf.load(config_path)
+def evaluation_config(cfg, motions: list[Path], pushes: str = "default", source: Path | str = "config"):
+    """The run's config ``cfg`` made into the evaluation's (modified in place and returned):
+    the clips ``motions`` in full, no randomisation or observation noise, only falls end an
+    episode early, and the disturbances of ``pushes`` (see PUSH_MODES)."""
     if cfg.stage.task != "CEER/G1Track-v0":
-        raise ValueError(f"{config_path}: stage.task is {cfg.stage.task}; `ceer-eval tracking` needs CEER/G1Track-v0")
+        raise ValueError(f"{source}: stage.task is {cfg.stage.task}; `ceer-eval tracking` needs CEER/G1Track-v0")
+    if pushes not in PUSH_MODES:
+        raise ValueError(f"--pushes {pushes}: expected one of {', '.join(PUSH_MODES)}")
     tk = cfg.env.task_kwargs
     tk.motions = [str(m) for m in motions]
     tk.split = None
     tk.randomize = False
-    tk.forces = pushes == "default"
-    tk.push_speed_m_s = tk.push_speed_m_s if pushes == "default" else 0.0
+    tk.forces = pushes in ("default", "springs")
+    tk.push_speed_m_s = tk.push_speed_m_s if pushes in ("default", "kicks") else 0.0
     tk.episode_length_s = 1e6  # the clip's end ends an episode
     tk.terminate_on_tracking_error = False  # only falls (and the clip's end) end an episode
     tk.bin_failures = None  # the playlist plays clips in turn: no adaptive bins
     tk.mirrored_clips = False  # the clips asked for, as they are
     cfg.env.obs_noise = False
+    return cfg
+
+
+def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default", episodes: int = 20,
+                      seed: int = 0, num_envs: int = 16) -> dict:
+    ckpt, config_path = resolve_policy(policy)
+    cfg = evaluation_config(OmegaConf.load(config_path), motions, pushes, source=config_path)
     n = max(1, min(num_envs, episodes))
     env = make_env(cfg, num_envs=n, seed=seed)
     motion, forces = env.components["motion"], env.components["forces"]
@@ -180,7 +192,8 @@ def main(argv: list[str] | None = None) -> int:
     clips = p.add_mutually_exclusive_group(required=True)
     clips.add_argument("--motions", type=Path, nargs="+")
     clips.add_argument("--split", choices=SPLITS, help="the manifest's floor clips of this split")
-    p.add_argument("--pushes", choices=("off", "default"), default="default")
+    p.add_argument("--pushes", choices=PUSH_MODES, default="default",
+                   help="default: training's spring forces and pelvis kicks; springs or kicks: one of them; off: neither")
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--num-envs", type=int, default=16, help="worlds simulated at once")
