@@ -16,7 +16,8 @@ terminations ``anchor_height``, ``anchor_orientation``) or the simulation went u
 the hand and foot deviation terminations of training are off, so a stray hand is measured
 (``ee_lost_rate``: episodes with a hand > 0.4 m from its target) rather than ending the
 episode. Each episode's end reason is counted in ``ends``. Pushes ``default``: the spring
-forces and pelvis kicks of training; ``springs`` or ``kicks``: only one of them; ``off``: neither. Evaluation has no observation noise and no domain randomisation.
+forces and pelvis kicks of training; ``springs`` or ``kicks``: only one of them; ``off``:
+neither. Evaluation has no observation noise and no domain randomisation.
 Prints a markdown table; writes ``DIR/results.json`` atomically.
 """
 
@@ -38,7 +39,7 @@ from ceer_envs.mdp import state
 from ceer_envs.mdp.motion_reference import default_manifest
 from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
 from ceer_rl.config import make_env, runner_cfg
-from ceer_rl.metrics import EpisodeTrace, summarize
+from ceer_rl.metrics import EpisodeTrace, summarize, wilson_interval
 from ceer_rl.rsl_adapter import RslVecEnv, latest_checkpoint, load_policy
 
 FAILURE_TERMS_EXCLUDED = ("time_out", "motion_end")
@@ -170,7 +171,9 @@ def markdown_table(result: dict) -> str:
     lines.append("episode ends: " + ", ".join(f"{k} {v}" for k, v in result["ends"].items()))
     falls = [f"{name} at {', '.join(f'{t:g}' for t in r['fall_times_s'])} s"
              for name, r in result["per_clip"].items() if r["fall_times_s"]]
-    lo, hi = result["fall_rate_ci95"]
+    # results.json files written before the interval was reported: work it out from the counts
+    lo, hi = result.get("fall_rate_ci95") or wilson_interval(round(result["fall_rate"] * result["episodes"]),
+                                                             result["episodes"])
     lines.append(f"fall rate {result['fall_rate']:.3g} (95% interval {lo:.3g}-{hi:.3g}); "
                  f"falls per minute: {result['falls_per_min']:.3g}" + ("; " + "; ".join(falls) if falls else ""))
     return "\n".join(lines)
@@ -193,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
     clips.add_argument("--motions", type=Path, nargs="+")
     clips.add_argument("--split", choices=SPLITS, help="the manifest's floor clips of this split")
     p.add_argument("--pushes", choices=PUSH_MODES, default="default",
-                   help="default: training's spring forces and pelvis kicks; springs or kicks: one of them; off: neither")
+                   help="default: training's spring forces and pelvis kicks; springs or kicks: one; off: neither")
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--num-envs", type=int, default=16, help="worlds simulated at once")

@@ -74,9 +74,6 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
     cfg = OmegaConf.load(run / "config.yaml")
     state = torch.load(ckpt, map_location="cpu", weights_only=False)
     iterations = int(state["iter"]) + 1
-    out.mkdir(parents=True, exist_ok=True)
-    _copy_atomic(ckpt, out / "model.pt")
-    _copy_atomic(run / "config.yaml", out / "config.yaml")
     scalars = lineage_scalars([*map(Path, parents), run])
     coll = dict(scalars.get("Perf/collection_time", []))
     learn = dict(scalars.get("Perf/learning_time", []))
@@ -100,7 +97,6 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
         "reproduce": f"ceer-train stage={cfg.stage.name} run_name={cfg.run_name} max_iterations={iterations}",
         "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
     }
-    _write_text_atomic(out / "card.json", json.dumps(card, indent=1))
     lines = [
         f"# {cfg.stage.name} checkpoint ({cfg.stage.task})", "",
         f"- iterations: {iterations} ({card['env_steps']:,} env steps, {steps_per_it:,} per iteration)",
@@ -120,6 +116,11 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
     for r in results:
         lines += ["", f"## Evaluation: `ceer-eval tracking --pushes {r['pushes']}` ({r['episodes']} episodes, "
                   f"seed {r['seed']})", "", markdown_table(r)]
+    # the files are written only once the card is made, so a bad results.json changes none of them
+    out.mkdir(parents=True, exist_ok=True)
+    _copy_atomic(ckpt, out / "model.pt")
+    _copy_atomic(run / "config.yaml", out / "config.yaml")
+    _write_text_atomic(out / "card.json", json.dumps(card, indent=1))
     _write_text_atomic(out / "CARD.md", "\n".join(lines) + "\n")
     return card
 

@@ -191,3 +191,17 @@ def test_push_modes_choose_the_disturbances(pushes, forces, kicks):
     assert "randomization" not in env.components and not env.cfg.obs_noise
     with pytest.raises(ValueError, match="--pushes hard: expected one of off, default, springs, kicks"):
         evaluation_config(OmegaConf.create(OmegaConf.to_container(cfg)), [clip], "hard")
+
+
+def test_markdown_table_of_a_result_written_before_the_interval():
+    from ceer_rl.eval import markdown_table
+
+    a = EpisodeTrace("a", 0.02, ee_pos_err_m=[[0.0, 0.3]], ee_rot_err_rad=[[0.1, 0.3]],
+                     ee_pos_w=[np.zeros((2, 3))] * 4, joint_err_rad=[np.full(29, 0.1)], fell=True, end="anchor_height")
+    b = EpisodeTrace("a", 0.02, ee_pos_err_m=[[0.1, 0.0]], ee_rot_err_rad=[[0.2, 0.2]],
+                     ee_pos_w=[np.zeros((2, 3))] * 4, joint_err_rad=[np.full(29, 0.1)])
+    result = summarize([a, b])
+    result["per_clip"] = {"a": summarize([a, b])}
+    assert "fall rate 0.5 (95% interval 0.0945-0.905)" in markdown_table(result)
+    del result["fall_rate_ci95"], result["per_clip"]["a"]["fall_rate_ci95"]  # an older results.json
+    assert "fall rate 0.5 (95% interval 0.0945-0.905)" in markdown_table(result)

@@ -76,6 +76,11 @@ def test_train_then_resume(tmp_path):
     assert card["iterations"] == 6
     expected = wall(read_scalars(run), range(4)) + wall(read_scalars(other), [4, 5])
     assert card["train_wall_s"] == pytest.approx(expected, abs=0.1)
+    bad = tmp_path / "bad.json"
+    bad.write_text("{}")  # not a ceer-eval result: shipping fails and writes nothing
+    with pytest.raises(KeyError):
+        ship(other, tmp_path / "bad_card", [bad])
+    assert not (tmp_path / "bad_card").exists()
     assert ship(other, tmp_path / "alone", [])["train_wall_s"] == pytest.approx(wall(read_scalars(other), [4, 5]),
                                                                                  abs=0.1)
 
