@@ -18,6 +18,8 @@ env:
     action_history: 2
     episode_length_s: 10.0
     terminate_on_tracking_error: true
+    bin_uniform_ratio: 0.1
+    bin_failures: null
 reward:
   ee_impedance: 1.0
   force_excess: -0.05
@@ -78,17 +80,18 @@ algo:
     gamma: 0.99
     lam: 0.95
     value_loss_coef: 1.0
-    entropy_coef: 0.005
-    learning_rate: 0.001
+    entropy_coef: 0.001
+    learning_rate: 5.0e-06
     max_grad_norm: 1.0
-    schedule: adaptive
+    schedule: fixed
     desired_kl: 0.01
 seed: 0
-max_iterations: 20000
-run_name: default
+max_iterations: 9000
+run_name: polish
 resume: true
-run_dir: runs/teacher/default
-resume_from: null
+run_dir: runs/teacher/polish
+resume_from: runs/teacher/default/model_4900.pt
+resume_from_std_scale: 1.0
 torch_threads: 1
 symmetry: false
 learner_threads: 0
