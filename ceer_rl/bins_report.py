@@ -14,9 +14,8 @@ import numpy as np
 import torch
 from omegaconf import OmegaConf
 
-from ceer_envs.motion.library import bin_probabilities
+from ceer_envs.motion.library import DEFAULT_UNIFORM_RATIO, bin_probabilities
 
-DEFAULT_UNIFORM_RATIO = 0.1  # the library's default, for configs written before the option existed
 ALWAYS_FAILING = 0.9  # a bin whose failure rate is at least this "always fails"
 
 
@@ -34,6 +33,7 @@ def bins_report(checkpoint: Path, config: Path, top: int = 10) -> dict:
         raise ValueError(f"{checkpoint}: env_state has {len(names)} clips with {counts.sum()} bins "
                          f"but {len(rate)} failure rates")
     cfg = OmegaConf.load(config)
+    # configs written before the option: the library's default
     ratio = float(OmegaConf.select(cfg, "env.task_kwargs.bin_uniform_ratio", default=DEFAULT_UNIFORM_RATIO))
     p = bin_probabilities(rate, ratio)
     clip_of_bin = np.repeat(np.arange(len(names)), counts)

@@ -21,7 +21,7 @@ import numpy as np
 
 from ceer_envs import math_np
 from ceer_envs.env_cfg import Component
-from ceer_envs.motion.library import MotionFrame, MotionLibrary
+from ceer_envs.motion.library import DEFAULT_UNIFORM_RATIO, MotionFrame, MotionLibrary
 from ceer_envs.motion.manifest import clip_paths, read_manifest
 from ceer_envs.motion.sources import library_dir
 
@@ -41,7 +41,7 @@ def default_manifest() -> Path:
 
 def load_library(motions: list[str] | None, split: str | None, manifest: str | None,
                  bin_s: float, skip_categories: tuple[str, ...] = (), mirrored: bool = False,
-                 uniform_ratio: float = 0.1) -> MotionLibrary:
+                 uniform_ratio: float = DEFAULT_UNIFORM_RATIO) -> MotionLibrary:
     """``motions``: explicit files/folders; else the manifest's floor clips of ``split`` in the
     library cache, less those of ``skip_categories``; ``mirrored``: with their mirror images.
     ``uniform_ratio``: the share of episodes that start in a uniformly drawn bin (the rest
@@ -64,7 +64,7 @@ class MotionReference(Component):
     def __init__(self, env: CeerVectorEnv, motions: list[str] | None = None, split: str | None = "train",
                  manifest: str | None = None, bin_s: float = 1.0, skip_categories: tuple[str, ...] = (),
                  mirrored: bool = False, failure_terms: tuple[str, ...] | None = None,
-                 uniform_ratio: float = 0.1) -> None:
+                 uniform_ratio: float = DEFAULT_UNIFORM_RATIO) -> None:
         """``failure_terms``: the termination terms that count as an episode's failure for the
         adaptive bins (None: any failure termination); ``uniform_ratio``: the share of episodes
         started in a uniformly drawn bin."""

@@ -31,6 +31,10 @@ class MotionFrame:
     body_ang_vel_w: np.ndarray
 
 
+DEFAULT_UNIFORM_RATIO = 0.1
+"""Share of episodes that start in a uniformly drawn bin unless a task sets its own."""
+
+
 def bin_probabilities(failure_rate: np.ndarray, uniform_ratio: float) -> np.ndarray:
     """Probability that an episode starts in each bin: ``uniform_ratio`` spread evenly, the
     rest in proportion to the bins' failure rates (evenly too while none has failed)."""
@@ -41,7 +45,7 @@ def bin_probabilities(failure_rate: np.ndarray, uniform_ratio: float) -> np.ndar
 
 
 class MotionLibrary:
-    def __init__(self, clips: list[MotionClip], bin_s: float = 1.0, uniform_ratio: float = 0.1,
+    def __init__(self, clips: list[MotionClip], bin_s: float = 1.0, uniform_ratio: float = DEFAULT_UNIFORM_RATIO,
                  failure_ema: float = 0.1, groups: list[str] | None = None) -> None:
         """``groups``: a label per clip (``from_paths``: its folder, e.g. the source) for
         :meth:`failure_rate_by_group`."""

@@ -16,6 +16,7 @@ from ceer_envs.mdp import tracking as trk
 from ceer_envs.mdp.forces import POINT_NAMES, ForceCfg, make_spring_forces
 from ceer_envs.mdp.motion_reference import make_motion_reference
 from ceer_envs.mdp.randomization import RandomizationCfg, make_randomization
+from ceer_envs.motion.library import DEFAULT_UNIFORM_RATIO
 from ceer_envs.tasks.common import proprio_group
 from ceer_envs.terms import ObsTerm, Term, TerminationTerm
 from ceer_robots.g1 import CollisionSet, G1Options
@@ -36,7 +37,7 @@ def make_track_cfg(
     episode_length_s: float = 10.0,
     terminate_on_tracking_error: bool = True,
     bin_failures: tuple[str, ...] | None = None,
-    bin_uniform_ratio: float = 0.1,
+    bin_uniform_ratio: float = DEFAULT_UNIFORM_RATIO,
 ) -> EnvCfg:
     """The tracking task. ``motions``: clip files/folders (default: the manifest's ``split``).
 
