@@ -122,6 +122,14 @@ class CeerRunner(OnPolicyRunner):
         _atomic_torch_save(saved, Path(path))
         self.logger.save_model(path, self.current_learning_iteration)
 
+    def close_logs(self) -> None:
+        """Flush and close the TensorBoard writer. rsl-rl never closes it, and its events wait
+        up to 10 s in a queue, so a process that exits right after ``learn`` could lose the
+        last iterations' scalars (the card's curve and wall time read them)."""
+        writer = getattr(self.logger, "writer", None)
+        if writer is not None and hasattr(writer, "close"):
+            writer.close()
+
     def load_env_state(self, path: str) -> bool:
         """Restore the env state of checkpoint ``path``; False when it has none (older files)."""
         state = torch.load(path, weights_only=False, map_location="cpu").get("env_state")

@@ -67,7 +67,10 @@ def train(cfg: DictConfig) -> Path:
         print(f"[ceer-train] {run_dir} already has {start} of {cfg.max_iterations} iterations; nothing to do")
         return run_dir
     print(f"[ceer-train] training iterations {start}..{cfg.max_iterations} into {run_dir}", flush=True)
-    runner.learn(num_learning_iterations=remaining, init_at_random_ep_len=(start == 0))
+    try:
+        runner.learn(num_learning_iterations=remaining, init_at_random_ep_len=(start == 0))
+    finally:
+        runner.close_logs()
     print(f"[ceer-train] done: {run_dir} (env unstable worlds reset: {env.unstable_count})")
     return run_dir
 
