@@ -17,7 +17,9 @@ the hand and foot deviation terminations of training are off, so a stray hand is
 (``ee_lost_rate``: episodes with a hand > 0.4 m from its target) rather than ending the
 episode. Each episode's end reason is counted in ``ends``. Pushes ``default``: the spring
 forces and pelvis kicks of training; ``springs`` or ``kicks``: only one of them; ``off``:
-neither. Evaluation has no observation noise and no domain randomisation.
+neither. Evaluation has no observation noise and no domain randomisation. Each fall is listed in
+``falls`` with what pushed the robot in the 1.5 s before it (peak spring force per point, the
+last kick), and ``fall_causes`` counts them by cause.
 Prints a markdown table; writes ``DIR/results.json`` atomically.
 """
 
@@ -39,7 +41,7 @@ from ceer_envs.mdp import state
 from ceer_envs.mdp.motion_reference import default_manifest
 from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
 from ceer_rl.config import make_env, runner_cfg
-from ceer_rl.metrics import EpisodeTrace, summarize, wilson_interval
+from ceer_rl.metrics import FALL_WINDOW_S, SPRING_CAUSE_N, EpisodeTrace, summarize, wilson_interval
 from ceer_rl.rsl_adapter import RslVecEnv, latest_checkpoint, load_policy
 
 FAILURE_TERMS_EXCLUDED = ("time_out", "motion_end")
@@ -103,6 +105,7 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
 
     traces = [EpisodeTrace(clip=lib.names[i % lib.num_clips], dt=env.step_dt) for i in range(episodes)]
     wrist = np.array([env.model.body(f"{s}_wrist_yaw_link").id for s in ("left", "right")])
+    kicked = env.events_fired.get("push", np.zeros(n, dtype=bool))
     done_episodes = 0
     t0 = time.perf_counter()
     obs = rsl.get_observations()
@@ -128,6 +131,9 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
                 tr.end = str(reason[w])
                 done_episodes += 1
                 continue
+            if kicked[w]:
+                tr.kick_frames.append(len(tr.ee_pos_err_m))
+            tr.force_xy_n.append(np.linalg.norm(forces.force_w[w, :, :2], axis=-1))
             hand = forces.point_pos_w(env)[w, :2]
             tr.ee_pos_w.append(hand.copy())
             tr.ee_pos_err_m.append(np.linalg.norm(hand - forces.x_imp_w[w, :2], axis=-1))
@@ -176,6 +182,10 @@ def markdown_table(result: dict) -> str:
                                                              result["episodes"])
     lines.append(f"fall rate {result['fall_rate']:.3g} (95% interval {lo:.3g}-{hi:.3g}); "
                  f"falls per minute: {result['falls_per_min']:.3g}" + ("; " + "; ".join(falls) if falls else ""))
+    causes = result.get("fall_causes")  # absent in results.json files written before it was reported
+    if causes and any(causes.values()):
+        lines.append(f"falls by what pushed in the {FALL_WINDOW_S:g} s before (spring >= {SPRING_CAUSE_N:g} N): "
+                     + ", ".join(f"{c} {k}" for c, k in causes.items()))
     return "\n".join(lines)
 
 

@@ -12,7 +12,9 @@ ever farther than ``EE_LOST_M`` from its target. ``ends``: episodes per end reas
 episodes); ``falls_per_min``: falls per minute of evaluated motion (clips differ in length,
 and so does an episode's chance to fall); ``fall_rate_ci95``: the Wilson score interval of the
 fall rate at 95% (with 45 episodes, 4 falls give 0.035-0.21: checkpoints this close need
-hundreds of episodes to rank).
+hundreds of episodes to rank). ``fall_causes``: the falls counted by what pushed the robot in
+the ``FALL_WINDOW_S`` before it (:func:`fall_context`): a spring force of at least
+``SPRING_CAUSE_N`` (horizontal) at some push point, a pelvis kick, both, or neither.
 """
 
 from __future__ import annotations
@@ -21,7 +23,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ceer_envs.mdp.forces import POINT_NAMES  # the push points, in the order of EpisodeTrace.force_xy_n
+
 EE_LOST_M = 0.4
+FALL_WINDOW_S = 1.5
+"""How far back before a fall :func:`fall_context` looks for the disturbances (s)."""
+SPRING_CAUSE_N = 10.0
+"""A spring counts as a fall's disturbance from this horizontal force on (N)."""
+FALL_CAUSES = ("spring", "kick", "spring+kick", "neither")
 Z_95 = 1.959964  # two-sided 95% quantile of the standard normal
 
 
@@ -43,6 +52,8 @@ class EpisodeTrace:
     ee_rot_err_rad: list = field(default_factory=list)  # per frame: (2,)
     ee_pos_w: list = field(default_factory=list)  # per frame: (2, 3)
     joint_err_rad: list = field(default_factory=list)  # per frame: (29,)
+    force_xy_n: list = field(default_factory=list)  # per frame: (3,) horizontal spring force per push point (N)
+    kick_frames: list = field(default_factory=list)  # frame indices at which the pelvis was kicked
     fell: bool = False
     end: str = "clip_end"  # what ended the episode: clip_end or the failure termination's name
 
@@ -55,6 +66,25 @@ class EpisodeTrace:
         return np.linalg.norm(j, axis=-1)
 
 
+def fall_context(trace: EpisodeTrace) -> dict:
+    """What pushed the robot in the ``FALL_WINDOW_S`` before the end of ``trace`` (a fall):
+    ``time_s`` (as in ``fall_times_s``), ``peak_spring_n`` (the largest horizontal spring force
+    per push point in the window), ``since_kick_s`` (the last kick in the window, s before the
+    fall; None without one) and ``cause`` (one of FALL_CAUSES)."""
+    n = len(trace.ee_pos_err_m)
+    lo = max(0, n - int(round(FALL_WINDOW_S / trace.dt)))
+    window = np.asarray(trace.force_xy_n[lo:n], dtype=float).reshape(-1, len(POINT_NAMES))
+    peak = window.max(axis=0) if len(window) else np.zeros(len(POINT_NAMES))
+    kicks = [k for k in trace.kick_frames if lo <= k < n]
+    since_kick = round((n - kicks[-1]) * trace.dt, 2) if kicks else None
+    spring = bool(peak.max() >= SPRING_CAUSE_N)
+    cause = {(True, True): "spring+kick", (True, False): "spring", (False, True): "kick",
+             (False, False): "neither"}[(spring, since_kick is not None)]
+    return {"time_s": round(n * trace.dt, 2), "peak_spring_n": dict(zip(POINT_NAMES, np.round(peak, 1).tolist(),
+                                                                          strict=True)),
+            "since_kick_s": since_kick, "cause": cause}
+
+
 def summarize(traces: list[EpisodeTrace]) -> dict:
     """Pooled metrics of ``traces`` (see module docstring)."""
     if not traces:
@@ -63,6 +93,7 @@ def summarize(traces: list[EpisodeTrace]) -> dict:
     rot = np.concatenate([np.asarray(t.ee_rot_err_rad).reshape(-1) for t in traces])
     jerk = np.concatenate([t.jerk().reshape(-1) for t in traces])
     joints = np.concatenate([np.asarray(t.joint_err_rad).reshape(-1) for t in traces])
+    falls = [fall_context(t) for t in traces if t.fell]
     return {
         "episodes": len(traces),
         "frames": int(sum(len(t.ee_pos_err_m) for t in traces)),
@@ -78,4 +109,6 @@ def summarize(traces: list[EpisodeTrace]) -> dict:
         "ends": {end: sum(t.end == end for t in traces) for end in sorted({t.end for t in traces})},
         "fall_times_s": [round(len(t.ee_pos_err_m) * t.dt, 2) for t in traces if t.fell],
         "falls_per_min": float(sum(t.fell for t in traces) / (sum(len(t.ee_pos_err_m) * t.dt for t in traces) / 60.0)),
+        "fall_causes": {c: sum(f["cause"] == c for f in falls) for c in FALL_CAUSES},
+        "falls": falls,
     }

@@ -84,6 +84,8 @@ class CeerVectorEnv(VectorEnv):
         self.unstable_count = 0
         """Worlds reset because their physics diverged, since construction."""
         self._event_timers = {k: np.zeros(n) for k in self.cfg.events}
+        self.events_fired = {k: np.zeros(n, dtype=bool) for k in self.cfg.events}
+        """Per interval event: the worlds it was applied to at the last step."""
 
         self.components = {name: make(self) for name, make in self.cfg.components.items()}
         self.rewards = RewardManager(self.cfg.rewards, n, self.step_dt)
@@ -218,6 +220,8 @@ class CeerVectorEnv(VectorEnv):
             timer = self._event_timers[name]
             timer -= self.step_dt
             ids = np.flatnonzero(timer <= 0.0)
+            self.events_fired[name][:] = False
+            self.events_fired[name][ids] = True
             if len(ids):
                 ev.func(self, ids, **ev.params)
                 timer[ids] = self.rng.uniform(*ev.interval_range_s, len(ids))

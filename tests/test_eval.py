@@ -46,6 +46,31 @@ def test_summary_pools_frames():
         summarize([])
 
 
+def _fallen_trace(spring_n: float, kick_frame: int) -> EpisodeTrace:
+    """100 frames of 20 ms, a fall at the end; the right hand pulled by ``spring_n`` in frames 80-89."""
+    force = np.zeros((100, 3))
+    force[80:90, 1] = spring_n
+    return EpisodeTrace("c", 0.02, ee_pos_err_m=[[0.0, 0.0]] * 100, ee_rot_err_rad=[[0.0, 0.0]] * 100,
+                        joint_err_rad=[np.zeros(29)] * 100, force_xy_n=list(force), kick_frames=[kick_frame],
+                        fell=True, end="anchor_height")
+
+
+def test_fall_context_names_what_pushed_in_the_last_1_5_s():
+    from ceer_rl.metrics import fall_context
+
+    # the window is the last 75 frames (25-99): the spring's 12 N and the kick at frame 95 are in it
+    c = fall_context(_fallen_trace(12.0, kick_frame=95))
+    assert c == {"time_s": 2.0, "peak_spring_n": {"left_hand": 0.0, "right_hand": 12.0, "torso": 0.0},
+                 "since_kick_s": 0.1, "cause": "spring+kick"}
+    assert fall_context(_fallen_trace(12.0, kick_frame=10))["cause"] == "spring"  # kick 1.8 s before: outside
+    c = fall_context(_fallen_trace(9.9, kick_frame=10))  # under SPRING_CAUSE_N, no kick in the window
+    assert c["cause"] == "neither" and c["since_kick_s"] is None
+    assert fall_context(_fallen_trace(0.0, kick_frame=25))["cause"] == "kick"  # the window's first frame
+    r = summarize([_fallen_trace(12.0, 95), _fallen_trace(12.0, 10), _fallen_trace(0.0, 10)])
+    assert r["fall_causes"] == {"spring": 1, "kick": 0, "spring+kick": 1, "neither": 1}
+    assert [f["cause"] for f in r["falls"]] == ["spring+kick", "spring", "neither"]
+
+
 def test_ceer_eval_tracking_end_to_end(tmp_path):
     from ceer_envs.motion.sources import library_dir
 
@@ -81,6 +106,9 @@ def test_ceer_eval_tracking_end_to_end(tmp_path):
     assert list(result["per_clip"]) == ["idle_turn_270_001__A048"]
     assert sum(result["ends"].values()) == 3 and "episode ends:" in proc.stdout and "falls per minute:" in proc.stdout
     assert len(result["fall_times_s"]) == round(3 * result["fall_rate"])
+    # without pushes a fall has no disturbance to name
+    assert result["fall_causes"]["neither"] == len(result["falls"]) == len(result["fall_times_s"])
+    assert all(max(f["peak_spring_n"].values()) == 0.0 for f in result["falls"])
     # evaluation ends episodes only by falls: the hand and foot deviation terminations are off
     assert set(result["ends"]) <= {"clip_end", "anchor_height", "anchor_orientation", "unstable"}
 

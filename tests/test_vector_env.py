@@ -182,3 +182,15 @@ def test_bin_failures_choose_what_the_adaptive_bins_count():
     with pytest.raises(ValueError, match=r"bin_failures: \['time_out'\]"):
         make_vec_env("CEER/G1Track-v0", num_envs=1, seed=0, nthread=1, motions=[clip], split=None,
                      bin_failures=("time_out",))
+
+
+def test_events_fired_marks_the_worlds_kicked_this_step():
+    env = make_vec_env("CEER/G1Stand-v0", num_envs=3, seed=0, nthread=1)
+    env.reset(seed=0)
+    zeros = np.zeros((3, env.num_actions), np.float32)
+    env._event_timers["push"][:] = [10.0, 1e-3, 10.0]  # world 1's push timer runs out at the next step
+    env.step(zeros)
+    assert env.events_fired["push"].tolist() == [False, True, False]
+    assert np.linalg.norm(env.push_vel_w[1]) > 0 and not env.push_vel_w[[0, 2]].any()
+    env.step(zeros)  # the timer was redrawn (seconds away): nothing fires at the next step
+    assert not env.events_fired["push"].any()
