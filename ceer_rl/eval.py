@@ -38,6 +38,7 @@ from omegaconf import OmegaConf
 
 from ceer_envs import math_np
 from ceer_envs.mdp import state
+from ceer_envs.mdp.events import PUSH_EVENT
 from ceer_envs.mdp.motion_reference import default_manifest
 from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
 from ceer_rl.config import make_env, runner_cfg
@@ -105,7 +106,7 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
 
     traces = [EpisodeTrace(clip=lib.names[i % lib.num_clips], dt=env.step_dt) for i in range(episodes)]
     wrist = np.array([env.model.body(f"{s}_wrist_yaw_link").id for s in ("left", "right")])
-    kicked = env.events_fired.get("push", np.zeros(n, dtype=bool))
+    kicked = env.events_fired.get(PUSH_EVENT, np.zeros(n, dtype=bool))
     done_episodes = 0
     t0 = time.perf_counter()
     obs = rsl.get_observations()

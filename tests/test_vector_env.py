@@ -8,6 +8,7 @@ from gymnasium.vector import AutoresetMode
 
 import ceer_envs
 from ceer_envs import make_vec_env
+from ceer_envs.mdp.events import PUSH_EVENT
 from ceer_envs.sim import BatchedSim
 
 TASK_IDS = sorted(ceer_envs.TASKS)
@@ -188,9 +189,9 @@ def test_events_fired_marks_the_worlds_kicked_this_step():
     env = make_vec_env("CEER/G1Stand-v0", num_envs=3, seed=0, nthread=1)
     env.reset(seed=0)
     zeros = np.zeros((3, env.num_actions), np.float32)
-    env._event_timers["push"][:] = [10.0, 1e-3, 10.0]  # world 1's push timer runs out at the next step
+    env._event_timers[PUSH_EVENT][:] = [10.0, 1e-3, 10.0]  # world 1's push timer runs out at the next step
     env.step(zeros)
-    assert env.events_fired["push"].tolist() == [False, True, False]
+    assert env.events_fired[PUSH_EVENT].tolist() == [False, True, False]
     assert np.linalg.norm(env.push_vel_w[1]) > 0 and not env.push_vel_w[[0, 2]].any()
     env.step(zeros)  # the timer was redrawn (seconds away): nothing fires at the next step
-    assert not env.events_fired["push"].any()
+    assert not env.events_fired[PUSH_EVENT].any()

@@ -31,6 +31,10 @@ def reset_default_pose(
     env.sim.set_state(ids, qpos, qvel, qpos[:, 7:])
 
 
+PUSH_EVENT = "push"
+"""The name every task gives its pelvis-kick interval event (:func:`push_root`)."""
+
+
 def push_root(env: CeerVectorEnv, ids: np.ndarray, max_speed_xy: float = 0.5, max_speed_z: float = 0.0) -> None:
     """Kick the pelvis: add a random velocity (world frame, m/s) to its free joint."""
     n = len(ids)

@@ -52,5 +52,5 @@ def make_stand_cfg(
         rewards=rewards,
         terminations=terminations,
         reset=Term(events.reset_default_pose, params={"joint_pos_noise_rad": 0.1, "root_vel_noise": 0.1}),
-        events={"push": IntervalEvent(events.push_root, push_interval_s, {"max_speed_xy": push_speed_m_s})},
+        events={events.PUSH_EVENT: IntervalEvent(events.push_root, push_interval_s, {"max_speed_xy": push_speed_m_s})},
     )

@@ -123,7 +123,7 @@ def make_track_cfg(
     components["forces"] = make_spring_forces(ForceCfg(), enabled=forces)
     evts = {}
     if push_speed_m_s > 0:
-        evts["push"] = IntervalEvent(events.push_root, push_interval_s, {"max_speed_xy": push_speed_m_s})
+        evts[events.PUSH_EVENT] = IntervalEvent(events.push_root, push_interval_s, {"max_speed_xy": push_speed_m_s})
     return EnvCfg(
         observations={"proprio": proprio, "ref_joints": ref_joints, "privileged": privileged,
                       "command_ee": command},
