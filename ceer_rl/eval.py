@@ -4,6 +4,9 @@
                      [--episodes N] [--seed S] [--out DIR] [--num-envs N]
   ceer-eval tracking --policy PATH --split held_out ...   (the manifest's floor clips of a split)
   ceer-eval bins --policy PATH [--top N] [--out DIR]       (where a run starts its episodes)
+  ceer-eval pull --policy PATH --motions CLIP [--point torso|left_hand|right_hand] [--force-n F]
+                 [--on-s T0] [--off-s T1] [--directions K] [--per-direction M] [--out DIR]
+                                                          (a known push: falls per direction)
 
 ``--policy``: a checkpoint file (``model_*.pt``) or a folder holding ``model.pt`` (or
 the latest ``model_<it>.pt``) and the run's ``config.yaml``. ``--motions``: clips or
@@ -216,10 +219,23 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--policy", type=Path, required=True)
     b.add_argument("--top", type=int, default=10, help="clips listed, by share of episodes")
     b.add_argument("--out", type=Path, default=None, help="also write DIR/bins.json")
+    q = sub.add_parser("pull", help="a known horizontal push at one point: in which directions the policy falls")
+    q.add_argument("--policy", type=Path, required=True)
+    q.add_argument("--motions", type=Path, required=True, help="one clip (npz)")
+    q.add_argument("--point", default="torso", help="left_hand, right_hand or torso")
+    q.add_argument("--force-n", type=float, default=20.0)
+    q.add_argument("--on-s", type=float, default=1.0, help="the force starts this long into the clip (s)")
+    q.add_argument("--off-s", type=float, default=3.0, help="and stops here (s)")
+    q.add_argument("--directions", type=int, default=8, help="headings, evenly spaced; 0 deg: forward")
+    q.add_argument("--per-direction", type=int, default=6, help="episodes per heading")
+    q.add_argument("--seed", type=int, default=0)
+    q.add_argument("--out", type=Path, default=None, help="also write DIR/pull.json")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     if args.cmd == "bins":
         return _bins_main(args)
+    if args.cmd == "pull":
+        return _pull_main(args)
     try:
         motions = args.motions or split_clips(args.split)
         result = evaluate_tracking(args.policy, motions, args.pushes, args.episodes, args.seed, args.num_envs)
@@ -229,6 +245,24 @@ def main(argv: list[str] | None = None) -> int:
     print(markdown_table(result))
     write_json_atomic(result, args.out / "results.json")
     print(f"\nwrote {args.out / 'results.json'}")
+    return 0
+
+
+def _pull_main(args) -> int:
+    from ceer_rl.pull_test import format_pull, pull_test
+
+    try:
+        if not args.motions.is_file():
+            raise FileNotFoundError(f"--motions {args.motions}: not a clip file (npz)")
+        result = pull_test(args.policy, args.motions, args.point, args.force_n, args.on_s, args.off_s,
+                           args.directions, args.per_direction, args.seed)
+    except (FileNotFoundError, ValueError, KeyError) as exc:
+        print(f"ceer-eval: error: {exc}", file=sys.stderr)
+        return 1
+    print(format_pull(result))
+    if args.out is not None:
+        write_json_atomic(result, args.out / "pull.json")
+        print(f"\nwrote {args.out / 'pull.json'}")
     return 0
 
 

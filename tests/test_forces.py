@@ -131,3 +131,30 @@ def test_training_logs_the_failure_rate_per_motion_source():
     keys = {k for k in info["log"] if k.startswith("Motion/failure_rate/")}
     assert {"Motion/failure_rate/procedural", "Motion/failure_rate/lafan_bvh"} <= keys
     assert all(0.0 <= info["log"][k] <= 1.0 for k in keys)
+
+
+def test_probe_force_replaces_the_springs_in_the_simulation():
+    env = make_vec_env("CEER/G1Track-v0", num_envs=2, seed=0, nthread=1)
+    env.reset(seed=0)
+    f = env.components["forces"]
+    probe = np.zeros((2, 3, 3))
+    probe[:, 2] = [-15.0, 5.0, 0.0]  # torso only
+    f.probe_force_w = probe
+    env.step(np.zeros((2, 29), np.float32))
+    np.testing.assert_allclose(f.force_w, probe)
+    torso = f.body_ids[2]
+    if torso not in f.body_ids[:2]:  # the body's applied force is the torso's alone
+        np.testing.assert_allclose(env.sim.xfrc_applied[:, torso, :3], probe[:, 2])
+    np.testing.assert_allclose(f.x_imp_w[:, 2] - f.x_ref_w[:, 2], probe[:, 2] / f.kp[2], atol=1e-12)
+    f.probe_force_w = None  # back to the springs (none is on right after a reset)
+    env.step(np.zeros((2, 29), np.float32))
+    assert not np.any(f.force_w[:, 2])
+
+
+def test_pull_forces_in_the_heading_frame():
+    from ceer_rl.pull_test import pull_forces_w
+
+    # heading 90 deg (facing +y); 90 deg to the left of it is -x; 0 deg is straight ahead, +y
+    f = pull_forces_w(np.array([np.pi / 2, np.pi / 2]), np.array([np.pi / 2, 0.0]), 20.0, point=2)
+    np.testing.assert_allclose(f[:, 2], [[-20.0, 0.0, 0.0], [0.0, 20.0, 0.0]], atol=1e-12)
+    assert not f[:, :2].any()

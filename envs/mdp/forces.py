@@ -104,6 +104,9 @@ class SpringForces(Component):
         self.v_ref_w = np.zeros((n, p, 3))
         self.x_imp_w = np.zeros((n, p, 3))
         self.v_imp_w = np.zeros((n, p, 3))
+        self.probe_force_w: np.ndarray | None = None
+        """(N, 3 points, 3) world-frame forces (N) applied instead of the springs while set: a
+        probe of the policy with a known push (``ceer-eval pull``); None: the springs."""
 
     def point_pos_w(self, env: CeerVectorEnv) -> np.ndarray:
         return env.sim.site_xpos[:, self.site_ids]
@@ -155,6 +158,8 @@ class SpringForces(Component):
         ramp = smooth_ramp(self.phase_t, self.phase_len - self.phase_t, c.ramp_s) * live
         self._prev_force_w[:] = self.force_w
         self.force_w = spring_force(self.anchor_w, point, self.k, self.cap) * ramp[..., None]
+        if self.probe_force_w is not None:
+            self.force_w = np.array(self.probe_force_w, dtype=float).reshape(self.force_w.shape)
         self._apply(env, point)
 
     def _apply(self, env: CeerVectorEnv, point: np.ndarray) -> None:
