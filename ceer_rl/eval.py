@@ -19,10 +19,11 @@ terminations ``anchor_height``, ``anchor_orientation``) or the simulation went u
 the hand and foot deviation terminations of training are off, so a stray hand is measured
 (``ee_lost_rate``: episodes with a hand > 0.4 m from its target) rather than ending the
 episode. Each episode's end reason is counted in ``ends``. Pushes ``default``: the spring
-forces and pelvis kicks of training; ``springs`` or ``kicks``: only one of them; ``off``:
-neither. Evaluation has no observation noise and no domain randomisation. Each fall is listed in
-``falls`` with what pushed the robot in the 1.5 s before it (peak spring force per point, the
-last kick), and ``fall_causes`` counts them by cause.
+forces (their default modes, whatever ``force_mode_probs`` a run trained with) and the pelvis
+kicks; ``springs`` or ``kicks``: only one of them; ``off``: neither. Evaluation has no
+observation noise and no domain randomisation. Each fall is listed in ``falls`` with what
+pushed the robot in the 1.5 s before it (peak spring force per point, the last kick), and
+``fall_causes`` counts them by cause.
 Prints a markdown table; writes ``DIR/results.json`` atomically.
 """
 
@@ -85,6 +86,7 @@ def evaluation_config(cfg, motions: list[Path], pushes: str = "default", source:
     tk.split = None
     tk.randomize = False
     tk.forces = pushes in ("default", "springs")
+    tk.force_mode_probs = None  # the default force modes, whatever the policy trained with
     tk.push_speed_m_s = tk.push_speed_m_s if pushes in ("default", "kicks") else 0.0
     tk.episode_length_s = 1e6  # the clip's end ends an episode
     tk.terminate_on_tracking_error = False  # only falls (and the clip's end) end an episode

@@ -48,6 +48,12 @@ class ForceCfg:
     impedance_kp_n_m: tuple[float, float, float] = (200.0, 200.0, 400.0)
     """Task-space stiffness Kp of (left hand, right hand, torso) in the impedance law."""
 
+    def __post_init__(self) -> None:
+        p = np.asarray(self.mode_probs, dtype=float)
+        if p.shape != (len(MODES),) or (p < 0).any() or not np.isclose(p.sum(), 1.0):
+            raise ValueError(f"force_mode_probs {list(self.mode_probs)}: expected {len(MODES)} non-negative "
+                             f"probabilities of {'/'.join(MODES)} that sum to 1")
+
 
 def clip_norm(v: np.ndarray, cap: np.ndarray) -> np.ndarray:
     """Scale rows of v (..., 3) down to a norm of at most cap (...)."""

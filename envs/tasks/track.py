@@ -38,6 +38,7 @@ def make_track_cfg(
     terminate_on_tracking_error: bool = True,
     bin_failures: tuple[str, ...] | None = None,
     bin_uniform_ratio: float = DEFAULT_UNIFORM_RATIO,
+    force_mode_probs: tuple[float, ...] | None = None,
 ) -> EnvCfg:
     """The tracking task. ``motions``: clip files/folders (default: the manifest's ``split``).
 
@@ -55,6 +56,8 @@ def make_track_cfg(
     ``bin_uniform_ratio``: the share of episodes that start in a uniformly drawn bin; the rest
     start in proportion to the bins' failure rates, so a few bins that always fail can take
     most of the rest.
+    ``force_mode_probs``: the probabilities of the spring-force modes none / left / right /
+    both / partial per episode (None: ``ForceCfg``'s, 0.1 / 0.2 / 0.2 / 0.25 / 0.25).
     """
     proprio = proprio_group(joint_pos_history, action_history)
     ref_joints = {
@@ -120,7 +123,8 @@ def make_track_cfg(
                                                   uniform_ratio=bin_uniform_ratio)}
     if randomize:
         components["randomization"] = make_randomization(RandomizationCfg())
-    components["forces"] = make_spring_forces(ForceCfg(), enabled=forces)
+    force_cfg = ForceCfg() if force_mode_probs is None else ForceCfg(mode_probs=tuple(map(float, force_mode_probs)))
+    components["forces"] = make_spring_forces(force_cfg, enabled=forces)
     evts = {}
     if push_speed_m_s > 0:
         evts[events.PUSH_EVENT] = IntervalEvent(events.push_root, push_interval_s, {"max_speed_xy": push_speed_m_s})
