@@ -55,6 +55,17 @@ PUSH_MODES = ("off", "default", "springs", "kicks")
 torso and the pelvis kicks of training; springs / kicks: only one of the two (which one fells it)."""
 
 
+def end_reasons(env) -> np.ndarray:
+    """(N,) why each world's episode would end at the last step: the first failure termination in
+    the task's order, ``unstable``, or ``clip_end`` (no failure: the clip's end or still running)."""
+    reason = np.full(env.num_envs, "clip_end", dtype=object)
+    for name, mask in reversed(env.terminations.masks.items()):
+        if name not in FAILURE_TERMS_EXCLUDED:
+            reason[mask] = name
+    reason[env.unstable] = "unstable"
+    return reason
+
+
 def resolve_policy(path: Path) -> tuple[Path, Path]:
     """(checkpoint, config.yaml) of a policy path; raises FileNotFoundError with what is missing."""
     path = Path(path)
@@ -121,11 +132,7 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
         live = motion.episode_ids.copy()
         obs, _, _, _ = rsl.step(actions)
         finished = env.terminated | env.truncated
-        reason = np.full(n, "clip_end", dtype=object)
-        for name, mask in reversed(env.terminations.masks.items()):
-            if name not in FAILURE_TERMS_EXCLUDED:
-                reason[mask] = name  # the first failure term in the task's order wins
-        reason[env.unstable] = "unstable"
+        reason = end_reasons(env)
         failed = reason != "clip_end"
         for w in range(n):
             e = live[w]
@@ -238,50 +245,46 @@ def main(argv: list[str] | None = None) -> int:
         return _bins_main(args)
     if args.cmd == "pull":
         return _pull_main(args)
+    return _report(lambda: evaluate_tracking(args.policy, args.motions or split_clips(args.split), args.pushes,
+                                             args.episodes, args.seed, args.num_envs),
+                   markdown_table, args.out / "results.json")
+
+
+def _report(compute, fmt, json_path: Path | None) -> int:
+    """Run one subcommand: ``compute()`` its result (a bad input is one error line, exit 1),
+    print ``fmt(result)``, and write it to ``json_path`` atomically unless that is None."""
     try:
-        motions = args.motions or split_clips(args.split)
-        result = evaluate_tracking(args.policy, motions, args.pushes, args.episodes, args.seed, args.num_envs)
+        result = compute()
     except (FileNotFoundError, ValueError, KeyError) as exc:
         print(f"ceer-eval: error: {exc}", file=sys.stderr)
         return 1
-    print(markdown_table(result))
-    write_json_atomic(result, args.out / "results.json")
-    print(f"\nwrote {args.out / 'results.json'}")
+    print(fmt(result))
+    if json_path is not None:
+        write_json_atomic(result, json_path)
+        print(f"\nwrote {json_path}")
     return 0
 
 
 def _pull_main(args) -> int:
     from ceer_rl.pull_test import format_pull, pull_test
 
-    try:
+    def compute():
         if not args.motions.is_file():
             raise FileNotFoundError(f"--motions {args.motions}: not a clip file (npz)")
-        result = pull_test(args.policy, args.motions, args.point, args.force_n, args.on_s, args.off_s,
-                           args.directions, args.per_direction, args.seed)
-    except (FileNotFoundError, ValueError, KeyError) as exc:
-        print(f"ceer-eval: error: {exc}", file=sys.stderr)
-        return 1
-    print(format_pull(result))
-    if args.out is not None:
-        write_json_atomic(result, args.out / "pull.json")
-        print(f"\nwrote {args.out / 'pull.json'}")
-    return 0
+        return pull_test(args.policy, args.motions, args.point, args.force_n, args.on_s, args.off_s,
+                         args.directions, args.per_direction, args.seed)
+
+    return _report(compute, format_pull, None if args.out is None else args.out / "pull.json")
 
 
 def _bins_main(args) -> int:
     from ceer_rl.bins_report import bins_report, format_report
 
-    try:
+    def compute():
         ckpt, config = resolve_policy(args.policy)
-        report = bins_report(ckpt, config, top=args.top)
-    except (FileNotFoundError, ValueError) as exc:
-        print(f"ceer-eval: error: {exc}", file=sys.stderr)
-        return 1
-    print(format_report(report))
-    if args.out is not None:
-        write_json_atomic(report, args.out / "bins.json")
-        print(f"\nwrote {args.out / 'bins.json'}")
-    return 0
+        return bins_report(ckpt, config, top=args.top)
+
+    return _report(compute, format_report, None if args.out is None else args.out / "bins.json")
 
 
 if __name__ == "__main__":

@@ -21,7 +21,7 @@ from ceer_envs import math_np
 from ceer_envs.mdp import state
 from ceer_envs.mdp.forces import POINT_NAMES
 from ceer_rl.config import make_env, runner_cfg
-from ceer_rl.eval import FAILURE_TERMS_EXCLUDED, evaluation_config, resolve_policy
+from ceer_rl.eval import end_reasons, evaluation_config, resolve_policy
 from ceer_rl.rsl_adapter import RslVecEnv, load_policy
 
 
@@ -53,11 +53,11 @@ def pull_test(policy: Path, clip: Path, point: str = "torso", force_n: float = 2
     p = POINT_NAMES.index(point)
     fell = np.zeros(n, dtype=bool)
     done = np.zeros(n, dtype=bool)
-    steps = np.zeros(n, dtype=np.int64)
+    step = 0  # every episode starts together, at the clip's start
     fall_time = np.full(n, np.nan)
     obs = rsl.get_observations()
     while not done.all():
-        t = steps * env.step_dt
+        t = step * env.step_dt
         on = (t >= on_s) & (t < off_s) & ~done
         yaw = math_np.yaw_from_quat(state.root_quat_w(env))
         forces.probe_force_w = pull_forces_w(yaw, angle, force_n, p) * on[:, None, None]
@@ -65,14 +65,10 @@ def pull_test(policy: Path, clip: Path, point: str = "torso", force_n: float = 2
             actions = act(obs)
         live = motion.episode_ids >= 0
         obs, _, _, _ = rsl.step(actions)
-        failed = np.zeros(n, dtype=bool)
-        for name, mask in env.terminations.masks.items():
-            if name not in FAILURE_TERMS_EXCLUDED:
-                failed |= mask
-        failed |= env.unstable
-        steps += 1
+        failed = end_reasons(env) != "clip_end"
+        step += 1
         ended = (env.terminated | env.truncated) & live & ~done
-        fall_time[ended & failed] = steps[ended & failed] * env.step_dt
+        fall_time[ended & failed] = step * env.step_dt
         fell |= ended & failed
         done |= ended | ~live
     per_dir = fell.reshape(directions, per_direction).sum(axis=1)
