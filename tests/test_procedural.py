@@ -55,6 +55,10 @@ def test_feet_planted_and_smooth(clip):
     assert np.abs(clip.joint_vel).max() <= JOINT_SPEED_MAX_RAD_S + 1e-6  # no IK chatter
     assert len(voxels) > 10
     assert generator_version(clip) == GENERATOR_VERSION
+    # balanced (version 3): the reference's ZMP stays in the feet's support polygon; version 2's
+    # left it in 7-30 % of the frames of the library's clips
+    assert q.zmp_outside_fraction < 0.01
+    assert q.zmp_margin_p5_cm > 1.0
 
 
 def test_joint_speed_cap_smooths_an_ik_solution_jump(gen):

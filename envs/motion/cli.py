@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -116,19 +117,22 @@ def cmd_inspect(args) -> int:
         return 1
     rows, union = [], set()
     print("| clip | duration s | joint-limit violations | foot skating cm/s | penetration cm | stance | "
-          "EE voxels |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
+          "EE voxels | ZMP outside support | ZMP margin p5 cm |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for p in paths:
         q, voxels = clip_quality(load_motion(p))
         union |= voxels
         rows.append(q.as_dict())
         print(f"| {q.name} | {q.duration_s:.1f} | {q.joint_limit_violations} | {q.foot_skating_cm_s:.1f} | "
-              f"{q.ground_penetration_cm:.2f} | {q.stance_fraction:.2f} | {q.workspace_voxels} |")
+              f"{q.ground_penetration_cm:.2f} | {q.stance_fraction:.2f} | {q.workspace_voxels} | "
+              f"{q.zmp_outside_fraction:.3f} | {q.zmp_margin_p5_cm:.1f} |")
     total = sum(r["duration_s"] for r in rows)
     print(f"\n{len(rows)} clips, {total / 60:.1f} min; EE workspace coverage: {len(union)} of "
           f"{workspace_box_voxels()} voxels of 10 cm ({100 * len(union) / workspace_box_voxels():.1f}%)")
     if args.json:
-        args.json.write_text(json.dumps({"clips": rows, "workspace_voxels": len(union)}, indent=1))
+        tmp = args.json.with_name(f".{args.json.name}.tmp")  # atomic: a half-written report never lands
+        tmp.write_text(json.dumps({"clips": rows, "workspace_voxels": len(union)}, indent=1))
+        os.replace(tmp, args.json)
     return 0
 
 

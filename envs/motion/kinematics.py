@@ -105,6 +105,44 @@ class G1Kinematics:
                 out[side][i] = np.min(d.geom_xpos[ids, 2] - axis_z * m.geom_size[ids, 1] - m.geom_size[ids, 0])
         return out
 
+    def com_and_feet(self, clip: MotionClip) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """Per frame, for balance: the whole robot's centre of mass ``com_w`` (T, 3); per foot
+        the world xy of both ends of each collision capsule's axis ``ends_xy[side]`` (T, 2K, 2);
+        and the foot's lowest point ``lowest[side]`` (T,) as in ``lowest_foot_point``."""
+        m, d = self.model, self.data
+        clip = clip.in_joint_order()
+        feet = self.foot_geoms()
+        t = clip.num_frames
+        com = np.empty((t, 3))
+        ends = {side: np.empty((t, 2 * len(ids), 2)) for side, ids in feet.items()}
+        lowest = {side: np.empty(t) for side in feet}
+        quat = math_np.normalize(clip.root_quat_w)
+        for i in range(t):
+            d.qpos[0:3] = clip.root_pos_w[i]
+            d.qpos[3:7] = quat[i]
+            d.qpos[7:] = clip.joint_pos[i]
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            com[i] = d.subtree_com[1]
+            for side, ids in feet.items():
+                axis = d.geom_xmat[ids].reshape(-1, 3, 3)[:, :, 2]  # capsule axis: the geom's z
+                half = m.geom_size[ids, 1:2] * axis
+                ends[side][i] = np.concatenate((d.geom_xpos[ids] - half, d.geom_xpos[ids] + half))[:, :2]
+                lowest[side][i] = np.min(d.geom_xpos[ids, 2] - np.abs(axis[:, 2]) * m.geom_size[ids, 1]
+                                         - m.geom_size[ids, 0])
+        return com, ends, lowest
+
+    def foot_support_center_b(self) -> np.ndarray:
+        """Centre (x, y in m, ankle-roll body frame) of the box around one foot's collision
+        capsules, on the foot's midline (y = 0; the capsules are symmetric about it to 0.3 mm):
+        the point the generator puts the ZMP on when that foot carries the robot."""
+        ids = self.foot_geoms()["left"]
+        m = self.model
+        axis = np.array([math_np.quat_rotate(q, np.array([0.0, 0.0, 1.0])) for q in m.geom_quat[ids]])
+        half = m.geom_size[ids, 1:2] * axis
+        pts = np.concatenate((m.geom_pos[ids] - half, m.geom_pos[ids] + half))[:, :2]
+        return 0.5 * (pts.min(axis=0) + pts.max(axis=0)) * np.array([1.0, 0.0])
+
     def clip_from_root_and_joints(self, fps: float, root_pos_w: np.ndarray, root_quat_w: np.ndarray,
                                   joint_pos: np.ndarray, name: str = "") -> MotionClip:
         """A full clip (bodies and velocities) from root trajectory and joint positions (JOINT_NAMES order)."""

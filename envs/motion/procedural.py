@@ -7,13 +7,21 @@ followed by a hold:
   (surfaces of 0.5-0.7 m, a whiteboard at chest height, objects near the floor,
   two-hand symmetric holds, rest), with a pelvis height that lets the robot squat or
   bend at the waist for low targets;
-* ``step``: one foot moves to a new planted pose (the pelvis shifts over the stance
-  foot first);
+* ``step``: one foot moves to a new planted pose, in three phases (``STEP_PHASES``):
+  the weight shifts onto the stance foot, the other foot swings, the weight shifts back;
 * ``turn``: two steps that rotate both feet about the pelvis.
 
+Balance: the targets of every frame come first, with a planned zero-moment point (ZMP)
+on the support centre of the planted feet (between them in double support, on the
+stance foot while the other swings). The centre of mass (CoM) follows the linear
+inverted pendulum's path for that ZMP (``balance.lipm_com_from_zmp``), as an IK task.
+So a reaching clip moves the hips back to keep the CoM over the feet, and a step moves
+the CoM before the foot lifts; without it (generator version 2) the reference's ZMP left
+the support polygon in 7-30 % of the frames (``ceer-motions inspect``).
+
 Every 20 ms frame runs a few IK iterations from the previous solution with the feet
-as high-weight frame tasks (planted), the pelvis, both EE sites, a posture prior and
-the joint limits; the clip records the solved configuration with our forward
+as high-weight frame tasks (planted), the CoM, the pelvis, both EE sites, a posture
+prior and the joint limits; the clip records the solved configuration with our forward
 kinematics, so it is kinematically exact whatever the targets' reachability.
 """
 
@@ -26,6 +34,7 @@ import mujoco
 import numpy as np
 
 from ceer_envs import math_np
+from ceer_envs.motion.balance import lipm_com_from_zmp
 from ceer_envs.motion.clip import MotionClip
 from ceer_envs.motion.kinematics import G1Kinematics
 from ceer_robots.g1 import EE_SITES
@@ -45,9 +54,17 @@ SEGMENT_WEIGHTS = {"reach": 0.7, "step": 0.15, "turn": 0.15}
 IK_GAIN = 0.5
 HAND_LM_DAMPING = 1.0
 IK_DAMPING = 0.1
-GENERATOR_VERSION = 2
+GENERATOR_VERSION = 3
 """Stored in every clip (``extras["generator_version"]``); ``ceer-motions generate`` remakes
-cached clips of another version. 2: joint speeds capped at ``JOINT_SPEED_MAX_RAD_S``."""
+cached clips of another version. 2: joint speeds capped at ``JOINT_SPEED_MAX_RAD_S``.
+3: balanced: a CoM task on the LIPM path of a planned ZMP, steps in three phases."""
+COM_COST = 50.0
+"""CoM task weight (xy): above the pelvis's (2) so reaching arms move the hips back, below the
+feet's (200) so the feet stay planted."""
+STEP_PHASES = (0.25, 0.75)
+"""A step's fractions: the ZMP moves onto the stance foot over [0, a], the swing foot lifts,
+moves and lands over [a, b], the ZMP moves back between the feet over [b, 1]."""
+STEP_LIFT_M = 0.06
 JOINT_SPEED_MAX_RAD_S = 6.0
 """Cap on every joint's speed in a clip: without it the IK can jump between neighbouring
 solutions within a frame or two (hip pitch 0.4 -> -0.5 rad in 0.1 s, the pelvis at 3.6 m/s)."""
@@ -73,6 +90,14 @@ class _Targets:
                         self.hands_h.copy(), {k: (v[0].copy(), v[1]) for k, v in self.feet.items()})
 
 
+@dataclass
+class _FramePlan:
+    targets: _Targets
+    swing: str | None
+    lift: float
+    zmp_xy: np.ndarray  # planned ZMP, world xy
+
+
 class ProceduralGenerator:
     """Seeded generator of procedural clips on the project's G1."""
 
@@ -82,6 +107,13 @@ class ProceduralGenerator:
         self.ik_iterations = ik_iterations
         self.stand_q = self.model.key("stand").qpos.copy()
         self.joint_range = self.model.jnt_range[1:]
+        self.foot_center_b = self.kin.foot_support_center_b()
+        d = mujoco.MjData(self.model)
+        d.qpos[:] = self.stand_q
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_comPos(self.model, d)
+        self.com_height_m = float(d.subtree_com[1][2])
+        """The LIPM's height: the CoM's in the stand pose (steps happen standing, at pelvis >= 0.7 m)."""
 
     # ------------------------------------------------------------------ IK setup
     def _new_solver(self):
@@ -101,6 +133,8 @@ class ProceduralGenerator:
             "right_hand": mink.FrameTask(EE_SITES["right"], "site", position_cost=8.0, orientation_cost=0.05,
                                          gain=IK_GAIN, lm_damping=HAND_LM_DAMPING),
         }
+        # xy only: the pelvis task sets the height
+        tasks["com"] = mink.ComTask(cost=[COM_COST, COM_COST, 0.0], gain=IK_GAIN)
         posture_cost = np.full(self.model.nv, 0.05)
         posture_cost[:6] = 0.0
         posture_cost[6 + 12] = 1.0  # waist yaw: keep the torso facing the heading
@@ -174,12 +208,12 @@ class ProceduralGenerator:
         return out
 
     # ------------------------------------------------------------------ solving
-    def _set_targets(self, tasks, hand_rot, t: _Targets, swing: str | None, lift: float, stance_shift: float) -> None:
+    def _set_targets(self, tasks, hand_rot, t: _Targets, swing: str | None, lift: float,
+                     com_xy: np.ndarray) -> None:
         heading = math_np.quat_from_yaw(np.array(t.pelvis_yaw))
-        pelvis_xy = t.pelvis_xy.copy()
-        if swing is not None:  # move the pelvis over the stance foot while the other foot swings
-            stance = "right" if swing == "left" else "left"
-            pelvis_xy = (1 - stance_shift) * pelvis_xy + stance_shift * t.feet[stance][0]
+        # the CoM task carries the balance; the pelvis follows it (its xy cost is low)
+        pelvis_xy = np.asarray(com_xy, dtype=float).copy()
+        tasks["com"].set_target(np.array([*pelvis_xy, 0.0]))
         pitch_q = math_np.rotvec_to_quat(np.array([0.0, t.pelvis_pitch, 0.0]))
         pelvis_q = math_np.quat_mul(heading, pitch_q)
         tasks["pelvis"].set_target(mink.SE3.from_rotation_and_translation(
@@ -201,43 +235,34 @@ class ProceduralGenerator:
             cfg.integrate_inplace(vel, 1.0 / FPS)
         return cfg.q.copy()
 
-    def generate(self, duration_s: float, seed: int, name: str | None = None) -> MotionClip:
-        """One clip of about ``duration_s`` seconds (whole segments), reproducible by ``seed``."""
-        rng = np.random.default_rng(seed)
-        cfg, tasks, hand_rot = self._new_solver()
-        # each of the frame's IK iterations integrates one frame period: split the cap between them
-        per_iteration = JOINT_SPEED_MAX_RAD_S / self.ik_iterations
-        hinges = [self.model.joint(j).name for j in range(self.model.njnt)
-                  if self.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
-        limits = [mink.ConfigurationLimit(self.model),
-                  mink.VelocityLimit(self.model, {name: per_iteration for name in hinges})]
-        cur = self._initial_targets(cfg)
-        self._foot_z = float(cfg.get_transform_frame_to_world(FEET["left"], "body").translation()[2])
-        frames: list[np.ndarray] = []
+    def _plan(self, rng: np.random.Generator, cur: _Targets, duration_s: float) -> list[_FramePlan]:
+        """Every frame's targets and planned ZMP, without IK (the rng draws fix the timing)."""
+        plan: list[_FramePlan] = []
 
         def move(start: _Targets, end: _Targets, seconds: float, swing: str | None = None) -> None:
             n = max(2, int(round(seconds * FPS)))
             for i in range(1, n + 1):
                 s = i / n
-                a = float(min_jerk(np.array(s)))
-                t = _blend(start, end, a)
-                lift = 0.06 * np.sin(np.pi * s) if swing else 0.0
-                shift = float(np.sin(np.pi * min(1.0, 1.4 * s))) * 0.8 if swing else 0.0
-                if swing:  # the swing foot moves only in the middle of the step
-                    sf = float(min_jerk(np.array((s - 0.2) / 0.6)))
-                    foot_start, foot_end = start.feet[swing], end.feet[swing]
-                    t.feet[swing] = ((1 - sf) * foot_start[0] + sf * foot_end[0],
-                                     (1 - sf) * foot_start[1] + sf * foot_end[1])
-                    other = "right" if swing == "left" else "left"
-                    t.feet[other] = start.feet[other]
-                self._set_targets(tasks, hand_rot, t, swing, lift, shift)
-                frames.append(self._solve(cfg, tasks, limits))
+                t = _blend(start, end, float(min_jerk(np.array(s))))
+                if swing is None:
+                    plan.append(_FramePlan(t, None, 0.0, self._support_mid(t)))
+                    continue
+                # weight shift onto the stance foot, swing, weight shift back (STEP_PHASES)
+                a, b = STEP_PHASES
+                sf = float(min_jerk(np.array((s - a) / (b - a))))
+                other = "right" if swing == "left" else "left"
+                (x0, y0), (x1, y1) = start.feet[swing], end.feet[swing]
+                t.feet[swing] = ((1 - sf) * x0 + sf * x1, (1 - sf) * y0 + sf * y1)
+                t.feet[other] = start.feet[other]
+                lift = STEP_LIFT_M * float(np.sin(np.pi * sf)) if a < s < b else 0.0
+                on_stance = float(min_jerk(np.array(s / a)) if s <= a else min_jerk(np.array((1 - s) / (1 - b))))
+                zmp = (1 - on_stance) * self._support_mid(t) + on_stance * self._support_center(t, other)
+                plan.append(_FramePlan(t, swing, lift, zmp))
 
         # settle on the initial pose
-        self._set_targets(tasks, hand_rot, cur, None, 0.0, 0.0)
         for _ in range(5):
-            frames.append(self._solve(cfg, tasks, limits))
-        while len(frames) / FPS < duration_s:
+            plan.append(_FramePlan(cur.copy(), None, 0.0, self._support_mid(cur)))
+        while len(plan) / FPS < duration_s:
             kind = rng.choice(list(SEGMENT_WEIGHTS), p=list(SEGMENT_WEIGHTS.values()))
             if kind == "reach":
                 nxt = self._sample_reach(rng, cur)
@@ -251,6 +276,38 @@ class ProceduralGenerator:
                     nxt.pelvis_pitch = 0.0
                     move(cur, nxt, float(rng.uniform(0.8, 1.2)), swing=side)
                     cur = nxt
+        return plan
+
+    def _support_center(self, t: _Targets, side: str) -> np.ndarray:
+        xy, yaw = t.feet[side]
+        c, s = np.cos(yaw), np.sin(yaw)
+        (fx, fy) = self.foot_center_b
+        return np.array([xy[0] + c * fx - s * fy, xy[1] + s * fx + c * fy])
+
+    def _support_mid(self, t: _Targets) -> np.ndarray:
+        return 0.5 * (self._support_center(t, "left") + self._support_center(t, "right"))
+
+    def generate(self, duration_s: float, seed: int, name: str | None = None) -> MotionClip:
+        """One clip of about ``duration_s`` seconds (whole segments), reproducible by ``seed``.
+
+        Two passes: the seeded targets and the ZMP path of every frame (on the support
+        centre of the planted feet, moving onto the stance foot before a step lifts the
+        other), then IK frame by frame with the CoM held on the LIPM path of that ZMP."""
+        rng = np.random.default_rng(seed)
+        cfg, tasks, hand_rot = self._new_solver()
+        # each of the frame's IK iterations integrates one frame period: split the cap between them
+        per_iteration = JOINT_SPEED_MAX_RAD_S / self.ik_iterations
+        hinges = [self.model.joint(j).name for j in range(self.model.njnt)
+                  if self.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+        limits = [mink.ConfigurationLimit(self.model),
+                  mink.VelocityLimit(self.model, {name: per_iteration for name in hinges})]
+        self._foot_z = float(cfg.get_transform_frame_to_world(FEET["left"], "body").translation()[2])
+        plan = self._plan(rng, self._initial_targets(cfg), duration_s)
+        com_xy = lipm_com_from_zmp(np.array([f.zmp_xy for f in plan]), 1.0 / FPS, self.com_height_m)
+        frames = []
+        for f, c in zip(plan, com_xy, strict=True):
+            self._set_targets(tasks, hand_rot, f.targets, f.swing, f.lift, c)
+            frames.append(self._solve(cfg, tasks, limits))
         q = np.array(frames)
         q[:, 7:] = np.clip(q[:, 7:], self.joint_range[:, 0], self.joint_range[:, 1])
         q[:, 3:7] = math_np.normalize(q[:, 3:7])

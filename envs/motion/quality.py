@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ceer_envs.command import commands_from_clip
+from ceer_envs.motion.balance import support_margin_m
 from ceer_envs.motion.clip import MotionClip
 from ceer_envs.motion.kinematics import G1Kinematics
 
@@ -36,6 +37,15 @@ class ClipQuality:
     stance_fraction: float
     workspace_voxels: int
     """10 cm voxels of the hand workspace box that either hand visits."""
+    zmp_outside_fraction: float
+    """Share of the frames whose LIPM zero-moment point lies outside the support polygon of
+    the feet in stance (``balance.support_margin_m``). On slow, quasi-static clips (reaching,
+    squatting, slow steps) such frames are out of balance: the robot cannot follow them there
+    without deviating. The LIPM leaves out angular momentum and vertical acceleration, and the
+    retargeted clips' masses are the G1's, not the subject's, so on dynamic human clips
+    (walking, jogging: 0.47-0.56 of the frames) it is only a rough guide."""
+    zmp_margin_p5_cm: float
+    """5th percentile of the ZMP's signed distance to the support polygon's edge (inside > 0)."""
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -74,6 +84,8 @@ def clip_quality(clip: MotionClip, kinematics: G1Kinematics | None = None) -> tu
     stance_speed = np.concatenate(speeds)
     penetration = max(0.0, -min(float(low.min()) for low in feet.values()))
     voxels = workspace_voxels(commands_from_clip(clip, kin))
+    margin = support_margin_m(clip, kin, stance_height_m=STANCE_HEIGHT_M)
+    margin = margin[np.isfinite(margin)]
     q = ClipQuality(
         name=clip.name,
         duration_s=clip.duration_s,
@@ -84,5 +96,7 @@ def clip_quality(clip: MotionClip, kinematics: G1Kinematics | None = None) -> tu
         ground_penetration_cm=100.0 * penetration,
         stance_fraction=stance_frames / (2 * clip.num_frames),
         workspace_voxels=len(voxels),
+        zmp_outside_fraction=float(np.mean(margin < 0.0)) if len(margin) else 1.0,
+        zmp_margin_p5_cm=float(100.0 * np.percentile(margin, 5)) if len(margin) else float("nan"),
     )
     return q, voxels
