@@ -9,6 +9,7 @@ from ceer_envs.motion.procedural import (
     JOINT_SPEED_MAX_RAD_S,
     ProceduralGenerator,
     generator_version,
+    is_balanced,
     min_jerk,
 )
 from ceer_envs.motion.quality import clip_quality
@@ -55,10 +56,6 @@ def test_feet_planted_and_smooth(clip):
     assert np.abs(clip.joint_vel).max() <= JOINT_SPEED_MAX_RAD_S + 1e-6  # no IK chatter
     assert len(voxels) > 10
     assert generator_version(clip) == GENERATOR_VERSION
-    # balanced (version 3): the reference's ZMP stays in the feet's support polygon; version 2's
-    # left it in 7-30 % of the frames of the library's clips
-    assert q.zmp_outside_fraction < 0.01
-    assert q.zmp_margin_p5_cm > 1.0
 
 
 def test_joint_speed_cap_smooths_an_ik_solution_jump(gen):
@@ -89,3 +86,29 @@ def test_generate_remakes_clips_of_another_generator_version(tmp_path, monkeypat
     assert generator_version(load_motion(path)) == 1
     cmd_generate(args)
     assert generator_version(load_motion(path)) == GENERATOR_VERSION
+    # --balanced remakes unbalanced clips, and without it balanced ones are remade plain
+    cmd_generate(argparse.Namespace(**vars(args), balanced=True))
+    assert is_balanced(load_motion(path))
+    cmd_generate(args)
+    assert not is_balanced(load_motion(path))
+
+
+def test_balanced_clips_keep_the_zmp_over_the_feet(gen):
+    """Seed 0's first 12 s: unbalanced, its LIPM ZMP leaves the support polygon in 17 % of the
+    frames (5th percentile 11 cm outside); balanced, in none, with the same timing."""
+    plain = gen.generate(12.0, seed=0)
+    bal = ProceduralGenerator(gen.kin, balanced=True).generate(12.0, seed=0)
+    assert bal.num_frames == plain.num_frames  # the seeded targets are the same
+    assert is_balanced(bal) and not is_balanced(plain)
+    q_plain, _ = clip_quality(plain)
+    q_bal, _ = clip_quality(bal)
+    assert q_plain.zmp_outside_fraction > 0.1 and q_plain.zmp_margin_p5_cm < -5.0
+    assert q_bal.zmp_outside_fraction < 0.01 and q_bal.zmp_margin_p5_cm > 2.0
+    # and it is still a clean clip: planted feet, no penetration, capped speeds, upright pelvis
+    assert q_bal.foot_skating_cm_s < 1.0 and q_bal.ground_penetration_cm < 0.5
+    assert q_bal.joint_limit_violations == 0
+    assert np.abs(bal.joint_vel).max() <= JOINT_SPEED_MAX_RAD_S + 1e-6
+    from ceer_envs import math_np
+
+    tilt = np.linalg.norm(math_np.quat_to_rotvec(bal.body_quat_w[:, 0])[:, :2], axis=1)
+    assert tilt.max() < 0.3

@@ -3,7 +3,7 @@
   ceer-motions fetch                 the pinned G1 clips, converted, and the pinned human clips, retargeted
   ceer-motions retarget [--force]    retarget the pinned human clips (OMOMO, climbs, LAFAN BVH) to the G1
   ceer-motions amass CLIP... --body-model model.npz --out DIR   retarget your AMASS (SMPL-H) clips
-  ceer-motions generate --minutes M [--seed S]   procedural clips (IK) into the library
+  ceer-motions generate --minutes M [--seed S] [--balanced]   procedural clips (IK) into the library
   ceer-motions manifest [--out F]    (re)write motion_data/manifest.yaml from the library
   ceer-motions inspect [PATH ...]    quality table (default: every clip of the library)
   ceer-motions commands CLIP --out F.csv   the clip's 16-D EE-root commands as a command file
@@ -80,10 +80,11 @@ def cmd_amass(args) -> int:
 
 def cmd_generate(args) -> int:
     from ceer_envs.motion.clip import save_motion
-    from ceer_envs.motion.procedural import GENERATOR_VERSION, ProceduralGenerator, generator_version
+    from ceer_envs.motion.procedural import GENERATOR_VERSION, ProceduralGenerator, generator_version, is_balanced
 
     out_dir = library_dir() / "procedural"
-    gen = ProceduralGenerator()
+    balanced = bool(getattr(args, "balanced", False))
+    gen = ProceduralGenerator(balanced=balanced)
     n = max(1, int(round(args.minutes * 60.0 / args.clip_s)))
     total = 0.0
     for i in range(n):
@@ -91,11 +92,12 @@ def cmd_generate(args) -> int:
         path = out_dir / f"{name}.npz"
         if path.exists() and not args.force:  # resumable: clips are deterministic by (seed, index, version)
             cached = load_motion(path)
-            if generator_version(cached) == GENERATOR_VERSION:
+            if generator_version(cached) == GENERATOR_VERSION and is_balanced(cached) == balanced:
                 total += cached.duration_s
                 continue
-            print(f"{path.name}: made by generator version {generator_version(cached)}, remaking it "
-                  f"with version {GENERATOR_VERSION}", flush=True)
+            print(f"{path.name}: made by generator version {generator_version(cached)}"
+                  f"{' balanced' if is_balanced(cached) else ''}, remaking it with version {GENERATOR_VERSION}"
+                  f"{' balanced' if balanced else ''}", flush=True)
         clip = gen.generate(args.clip_s, seed=args.seed * 100_003 + i, name=name)
         save_motion(clip, path)
         total += clip.duration_s
@@ -177,6 +179,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--clip-s", type=float, default=60.0, help="length of each clip")
     p.add_argument("--force", action="store_true", help="regenerate clips that exist")
+    p.add_argument("--balanced", action="store_true",
+                   help="hold the CoM on the LIPM path of a planned ZMP (remakes unbalanced clips; "
+                        "without it, balanced clips are remade unbalanced)")
     p.set_defaults(func=cmd_generate)
     p = sub.add_parser("manifest", help="write the manifest from the library")
     p.add_argument("--out", type=Path, default=DEFAULT_MANIFEST)

@@ -7,17 +7,19 @@ followed by a hold:
   (surfaces of 0.5-0.7 m, a whiteboard at chest height, objects near the floor,
   two-hand symmetric holds, rest), with a pelvis height that lets the robot squat or
   bend at the waist for low targets;
-* ``step``: one foot moves to a new planted pose, in three phases (``STEP_PHASES``):
-  the weight shifts onto the stance foot, the other foot swings, the weight shifts back;
+* ``step``: one foot moves to a new planted pose (the pelvis shifts over the stance
+  foot first);
 * ``turn``: two steps that rotate both feet about the pelvis.
 
-Balance: the targets of every frame come first, with a planned zero-moment point (ZMP)
-on the support centre of the planted feet (between them in double support, on the
-stance foot while the other swings). The centre of mass (CoM) follows the linear
-inverted pendulum's path for that ZMP (``balance.lipm_com_from_zmp``), as an IK task.
-So a reaching clip moves the hips back to keep the CoM over the feet, and a step moves
-the CoM before the foot lifts; without it (generator version 2) the reference's ZMP left
-the support polygon in 7-30 % of the frames (``ceer-motions inspect``).
+Balance (``balanced=True``, ``ceer-motions generate --balanced``; off by default): every
+frame's zero-moment point (ZMP) is planned on the support centre of the planted feet
+(between them in double support, on the stance foot while the other swings, steps in the
+three phases of ``BALANCED_STEP_PHASES``), and the centre of mass (CoM) follows the linear
+inverted pendulum's path for it (``balance.lipm_com_from_zmp``) by moving the pelvis. So a
+reach moves the hips back, and a step moves the CoM before the foot lifts. Unbalanced clips'
+ZMP leaves the support polygon in 7-30 % of the frames (``ceer-motions inspect``), balanced
+ones' in under 3 %. It is off by default because the shipped teacher, trained on unbalanced
+clips, falls more on balanced ones (BENCHMARKS.md, "Balanced procedural references").
 
 Every 20 ms frame runs a few IK iterations from the previous solution with the feet
 as high-weight frame tasks (planted), the CoM, the pelvis, both EE sites, a posture
@@ -54,17 +56,16 @@ SEGMENT_WEIGHTS = {"reach": 0.7, "step": 0.15, "turn": 0.15}
 IK_GAIN = 0.5
 HAND_LM_DAMPING = 1.0
 IK_DAMPING = 0.1
-GENERATOR_VERSION = 3
+GENERATOR_VERSION = 2
 """Stored in every clip (``extras["generator_version"]``); ``ceer-motions generate`` remakes
-cached clips of another version. 2: joint speeds capped at ``JOINT_SPEED_MAX_RAD_S``.
-3: balanced: a CoM task on the LIPM path of a planned ZMP, steps in three phases."""
-COM_COST = 50.0
-"""CoM task weight (xy): above the pelvis's (2) so reaching arms move the hips back, below the
-feet's (200) so the feet stay planted."""
-STEP_PHASES = (0.25, 0.75)
-"""A step's fractions: the ZMP moves onto the stance foot over [0, a], the swing foot lifts,
-moves and lands over [a, b], the ZMP moves back between the feet over [b, 1]."""
+cached clips of another version. 2: joint speeds capped at ``JOINT_SPEED_MAX_RAD_S``."""
 STEP_LIFT_M = 0.06
+BALANCED_PELVIS_XY_COST = 20.0
+"""Pelvis xy weight when balanced (2 otherwise): the pelvis carries the CoM correction, above
+the hands' (8) so reaching arms move the hips back, below the feet's (200)."""
+BALANCED_STEP_PHASES = (0.25, 0.75)
+"""A balanced step's fractions: the ZMP moves onto the stance foot over [0, a], the swing foot
+lifts, moves and lands over [a, b], the ZMP moves back between the feet over [b, 1]."""
 JOINT_SPEED_MAX_RAD_S = 6.0
 """Cap on every joint's speed in a clip: without it the IK can jump between neighbouring
 solutions within a frame or two (hip pitch 0.4 -> -0.5 rad in 0.1 s, the pelvis at 3.6 m/s)."""
@@ -95,13 +96,18 @@ class _FramePlan:
     targets: _Targets
     swing: str | None
     lift: float
-    zmp_xy: np.ndarray  # planned ZMP, world xy
+    pelvis_xy: np.ndarray  # the pelvis target, world xy (unbalanced clips)
+    zmp_xy: np.ndarray  # the planned ZMP, world xy (balanced clips)
 
 
 class ProceduralGenerator:
     """Seeded generator of procedural clips on the project's G1."""
 
-    def __init__(self, kinematics: G1Kinematics | None = None, ik_iterations: int = 3) -> None:
+    def __init__(self, kinematics: G1Kinematics | None = None, ik_iterations: int = 3,
+                 balanced: bool = False) -> None:
+        self.balanced = balanced
+        """Hold the CoM on the LIPM path of a planned ZMP (module docstring); stored in each
+        clip as ``extras["balanced"]``."""
         self.kin = kinematics or G1Kinematics.shared()
         self.model = self.kin.model
         self.ik_iterations = ik_iterations
@@ -119,9 +125,10 @@ class ProceduralGenerator:
     def _new_solver(self):
         cfg = mink.Configuration(self.model)
         cfg.update(self.stand_q)
+        pelvis_xy_cost = BALANCED_PELVIS_XY_COST if self.balanced else 2.0
         tasks = {
-            "pelvis": mink.FrameTask("pelvis", "body", position_cost=[2.0, 2.0, 20.0], orientation_cost=5.0,
-                                     gain=IK_GAIN),
+            "pelvis": mink.FrameTask("pelvis", "body", position_cost=[pelvis_xy_cost, pelvis_xy_cost, 20.0],
+                                     orientation_cost=5.0, gain=IK_GAIN),
             "left_foot": mink.FrameTask(FEET["left"], "body", position_cost=200.0, orientation_cost=100.0,
                                         gain=IK_GAIN),
             "right_foot": mink.FrameTask(FEET["right"], "body", position_cost=200.0, orientation_cost=100.0,
@@ -134,7 +141,6 @@ class ProceduralGenerator:
                                          gain=IK_GAIN, lm_damping=HAND_LM_DAMPING),
         }
         # xy only: the pelvis task sets the height
-        tasks["com"] = mink.ComTask(cost=[COM_COST, COM_COST, 0.0], gain=IK_GAIN)
         posture_cost = np.full(self.model.nv, 0.05)
         posture_cost[:6] = 0.0
         posture_cost[6 + 12] = 1.0  # waist yaw: keep the torso facing the heading
@@ -209,11 +215,8 @@ class ProceduralGenerator:
 
     # ------------------------------------------------------------------ solving
     def _set_targets(self, tasks, hand_rot, t: _Targets, swing: str | None, lift: float,
-                     com_xy: np.ndarray) -> None:
+                     pelvis_xy: np.ndarray) -> None:
         heading = math_np.quat_from_yaw(np.array(t.pelvis_yaw))
-        # the CoM task carries the balance; the pelvis follows it (its xy cost is low)
-        pelvis_xy = np.asarray(com_xy, dtype=float).copy()
-        tasks["com"].set_target(np.array([*pelvis_xy, 0.0]))
         pitch_q = math_np.rotvec_to_quat(np.array([0.0, t.pelvis_pitch, 0.0]))
         pelvis_q = math_np.quat_mul(heading, pitch_q)
         tasks["pelvis"].set_target(mink.SE3.from_rotation_and_translation(
@@ -229,8 +232,18 @@ class ProceduralGenerator:
             rot = mink.SO3(math_np.quat_mul(heading, hand_rot[side].wxyz))
             tasks[f"{side}_hand"].set_target(mink.SE3.from_rotation_and_translation(rot, pos))
 
-    def _solve(self, cfg, tasks, limits) -> np.ndarray:
+    def _solve(self, cfg, tasks, limits, com_goal_xy: np.ndarray | None = None) -> np.ndarray:
+        """A few IK iterations; with ``com_goal_xy`` each first moves the pelvis target by the
+        CoM's error (a translation of the pelvis shifts the CoM by about as much and keeps the
+        posture; mink's CoM task instead straightened a knee to its limit in 28 % of the frames)."""
         for _ in range(self.ik_iterations):
+            if com_goal_xy is not None:
+                mujoco.mj_comPos(self.model, cfg.data)
+                err = com_goal_xy - cfg.data.subtree_com[1][:2]
+                target = tasks["pelvis"].transform_target_to_world
+                now = cfg.get_transform_frame_to_world("pelvis", "body").translation()
+                tasks["pelvis"].set_target(mink.SE3.from_rotation_and_translation(
+                    target.rotation(), np.array([*(now[:2] + err), target.translation()[2]])))
             vel = mink.solve_ik(cfg, list(tasks.values()), 1.0 / FPS, "daqp", damping=IK_DAMPING, limits=limits)
             cfg.integrate_inplace(vel, 1.0 / FPS)
         return cfg.q.copy()
@@ -245,23 +258,29 @@ class ProceduralGenerator:
                 s = i / n
                 t = _blend(start, end, float(min_jerk(np.array(s))))
                 if swing is None:
-                    plan.append(_FramePlan(t, None, 0.0, self._support_mid(t)))
+                    plan.append(_FramePlan(t, None, 0.0, t.pelvis_xy.copy(), self._support_mid(t)))
                     continue
-                # weight shift onto the stance foot, swing, weight shift back (STEP_PHASES)
-                a, b = STEP_PHASES
-                sf = float(min_jerk(np.array((s - a) / (b - a))))
                 other = "right" if swing == "left" else "left"
+                a, b = BALANCED_STEP_PHASES if self.balanced else (0.2, 0.8)
+                # the swing foot moves only in the middle of the step
+                sf = float(min_jerk(np.array((s - a) / (b - a))))
                 (x0, y0), (x1, y1) = start.feet[swing], end.feet[swing]
                 t.feet[swing] = ((1 - sf) * x0 + sf * x1, (1 - sf) * y0 + sf * y1)
                 t.feet[other] = start.feet[other]
-                lift = STEP_LIFT_M * float(np.sin(np.pi * sf)) if a < s < b else 0.0
-                on_stance = float(min_jerk(np.array(s / a)) if s <= a else min_jerk(np.array((1 - s) / (1 - b))))
-                zmp = (1 - on_stance) * self._support_mid(t) + on_stance * self._support_center(t, other)
-                plan.append(_FramePlan(t, swing, lift, zmp))
+                if self.balanced:  # weight onto the stance foot, swing, weight back
+                    lift = STEP_LIFT_M * float(np.sin(np.pi * sf)) if a < s < b else 0.0
+                    on_stance = float(min_jerk(np.array(s / a)) if s <= a else min_jerk(np.array((1 - s) / (1 - b))))
+                    zmp = (1 - on_stance) * self._support_mid(t) + on_stance * self._support_center(t, other)
+                    plan.append(_FramePlan(t, swing, lift, t.pelvis_xy.copy(), zmp))
+                else:  # the pelvis shifts over the stance foot while the other foot swings
+                    lift = STEP_LIFT_M * float(np.sin(np.pi * s))
+                    shift = float(np.sin(np.pi * min(1.0, 1.4 * s))) * 0.8
+                    pelvis_xy = (1 - shift) * t.pelvis_xy + shift * t.feet[other][0]
+                    plan.append(_FramePlan(t, swing, lift, pelvis_xy, self._support_mid(t)))
 
         # settle on the initial pose
         for _ in range(5):
-            plan.append(_FramePlan(cur.copy(), None, 0.0, self._support_mid(cur)))
+            plan.append(_FramePlan(cur.copy(), None, 0.0, cur.pelvis_xy.copy(), self._support_mid(cur)))
         while len(plan) / FPS < duration_s:
             kind = rng.choice(list(SEGMENT_WEIGHTS), p=list(SEGMENT_WEIGHTS.values()))
             if kind == "reach":
@@ -290,9 +309,10 @@ class ProceduralGenerator:
     def generate(self, duration_s: float, seed: int, name: str | None = None) -> MotionClip:
         """One clip of about ``duration_s`` seconds (whole segments), reproducible by ``seed``.
 
-        Two passes: the seeded targets and the ZMP path of every frame (on the support
-        centre of the planted feet, moving onto the stance foot before a step lifts the
-        other), then IK frame by frame with the CoM held on the LIPM path of that ZMP."""
+        Two passes: the seeded targets of every frame (with, when balanced, the planned ZMP:
+        on the support centre of the planted feet, moving onto the stance foot before a step
+        lifts the other), then IK frame by frame (when balanced, with the CoM held on the LIPM
+        path of that ZMP)."""
         rng = np.random.default_rng(seed)
         cfg, tasks, hand_rot = self._new_solver()
         # each of the frame's IK iterations integrates one frame period: split the cap between them
@@ -303,23 +323,34 @@ class ProceduralGenerator:
                   mink.VelocityLimit(self.model, {name: per_iteration for name in hinges})]
         self._foot_z = float(cfg.get_transform_frame_to_world(FEET["left"], "body").translation()[2])
         plan = self._plan(rng, self._initial_targets(cfg), duration_s)
-        com_xy = lipm_com_from_zmp(np.array([f.zmp_xy for f in plan]), 1.0 / FPS, self.com_height_m)
         frames = []
-        for f, c in zip(plan, com_xy, strict=True):
-            self._set_targets(tasks, hand_rot, f.targets, f.swing, f.lift, c)
-            frames.append(self._solve(cfg, tasks, limits))
+        if self.balanced:
+            com_xy = lipm_com_from_zmp(np.array([f.zmp_xy for f in plan]), 1.0 / FPS, self.com_height_m)
+            for f, c in zip(plan, com_xy, strict=True):
+                self._set_targets(tasks, hand_rot, f.targets, f.swing, f.lift, c)
+                frames.append(self._solve(cfg, tasks, limits, com_goal_xy=c))
+        else:
+            for f in plan:
+                self._set_targets(tasks, hand_rot, f.targets, f.swing, f.lift, f.pelvis_xy)
+                frames.append(self._solve(cfg, tasks, limits))
         q = np.array(frames)
         q[:, 7:] = np.clip(q[:, 7:], self.joint_range[:, 0], self.joint_range[:, 1])
         q[:, 3:7] = math_np.normalize(q[:, 3:7])
         clip = self.kin.clip_from_root_and_joints(FPS, q[:, :3], q[:, 3:7], q[:, 7:],
                                                   name=name or f"procedural_{seed:04d}")
         clip.extras["generator_version"] = np.array(GENERATOR_VERSION)
+        clip.extras["balanced"] = np.array(self.balanced)
         return clip
 
 
 def generator_version(clip: MotionClip) -> int:
     """The generator version a procedural clip was made with (1: before versions were stored)."""
     return int(clip.extras.get("generator_version", 1))
+
+
+def is_balanced(clip: MotionClip) -> bool:
+    """Whether a procedural clip was made with ``balanced=True`` (clips before the flag: no)."""
+    return bool(clip.extras.get("balanced", False))
 
 
 def _blend(a: _Targets, b: _Targets, s: float) -> _Targets:
