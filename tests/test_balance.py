@@ -86,3 +86,26 @@ def test_standing_still_keeps_the_zmp_at_the_com_and_inside_the_feet():
     assert margin[0] == pytest.approx(min(to_back, to_front), abs=2e-3)
     assert margin.min() > 0.03
     assert ProceduralGenerator(kin).foot_center_b == pytest.approx([0.039, 0.0], abs=1e-3)
+
+
+def test_inspect_reports_the_zmp_balance(tmp_path, capsys):
+    """``ceer-motions inspect --json``: a held stand is balanced in every frame, with the margin
+    of the CoM to the feet's front or back edge."""
+    import argparse
+    import json
+
+    from ceer_envs.motion import save_motion
+    from ceer_envs.motion.cli import cmd_inspect
+
+    kin = G1Kinematics.shared()
+    q = kin.model.key("stand").qpos
+    clip = kin.clip_from_root_and_joints(50.0, np.tile(q[:3], (30, 1)), np.tile(q[3:7], (30, 1)),
+                                         np.tile(q[7:], (30, 1)), name="stand_still")
+    path = save_motion(clip, tmp_path / "stand_still.npz")
+    out = tmp_path / "report.json"
+    assert cmd_inspect(argparse.Namespace(paths=[path], json=out)) == 0
+    row = json.loads(out.read_text())["clips"][0]
+    assert row["zmp_outside_fraction"] == 0.0
+    assert row["zmp_margin_p5_cm"] == pytest.approx(100 * support_margin_m(clip, kin)[0], abs=0.05)
+    assert "ZMP outside support" in capsys.readouterr().out
+    assert not list(tmp_path.glob(".*.tmp"))  # written atomically, nothing left behind
