@@ -90,25 +90,12 @@ class G1Kinematics:
 
     def lowest_foot_point(self, clip: MotionClip) -> dict[str, np.ndarray]:
         """Height (m) of the lowest point of each foot's collision capsules, per frame. Shape: (T,)"""
-        m, d = self.model, self.data
-        clip = clip.in_joint_order()
-        feet = self.foot_geoms()
-        out = {side: np.empty(clip.num_frames) for side in feet}
-        quat = math_np.normalize(clip.root_quat_w)
-        for i in range(clip.num_frames):
-            d.qpos[0:3] = clip.root_pos_w[i]
-            d.qpos[3:7] = quat[i]
-            d.qpos[7:] = clip.joint_pos[i]
-            mujoco.mj_kinematics(m, d)
-            for side, ids in feet.items():
-                axis_z = np.abs(d.geom_xmat[ids, 8])
-                out[side][i] = np.min(d.geom_xpos[ids, 2] - axis_z * m.geom_size[ids, 1] - m.geom_size[ids, 0])
-        return out
+        return self.com_and_feet(clip)[2]
 
     def com_and_feet(self, clip: MotionClip) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
         """Per frame, for balance: the whole robot's centre of mass ``com_w`` (T, 3); per foot
-        the world xy of both ends of each collision capsule's axis ``ends_xy[side]`` (T, 2K, 2);
-        and the foot's lowest point ``lowest[side]`` (T,) as in ``lowest_foot_point``."""
+        the world xy of both ends of each collision capsule's axis ``ends[side]`` (T, 2K, 2);
+        and the height (m) of the foot's lowest point ``lowest[side]`` (T,)."""
         m, d = self.model, self.data
         clip = clip.in_joint_order()
         feet = self.foot_geoms()

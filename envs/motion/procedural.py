@@ -22,9 +22,10 @@ ones' in under 3 %. It is off by default because the shipped teacher, trained on
 clips, falls more on balanced ones (BENCHMARKS.md, "Balanced procedural references").
 
 Every 20 ms frame runs a few IK iterations from the previous solution with the feet
-as high-weight frame tasks (planted), the CoM, the pelvis, both EE sites, a posture
-prior and the joint limits; the clip records the solved configuration with our forward
-kinematics, so it is kinematically exact whatever the targets' reachability.
+as high-weight frame tasks (planted), the pelvis (which carries the CoM when balanced),
+both EE sites, a posture prior and the joint limits; the clip records the solved
+configuration with our forward kinematics, so it is kinematically exact whatever the
+targets' reachability.
 """
 
 from __future__ import annotations
@@ -140,7 +141,6 @@ class ProceduralGenerator:
             "right_hand": mink.FrameTask(EE_SITES["right"], "site", position_cost=8.0, orientation_cost=0.05,
                                          gain=IK_GAIN, lm_damping=HAND_LM_DAMPING),
         }
-        # xy only: the pelvis task sets the height
         posture_cost = np.full(self.model.nv, 0.05)
         posture_cost[:6] = 0.0
         posture_cost[6 + 12] = 1.0  # waist yaw: keep the torso facing the heading
