@@ -19,6 +19,12 @@ env:
     episode_length_s: 10.0
     terminate_on_tracking_error: true
     bin_uniform_ratio: 0.1
+    force_mode_probs:
+    - 0.05
+    - 0.15
+    - 0.15
+    - 0.15
+    - 0.5
     bin_failures: null
 reward:
   ee_impedance: 1.0
@@ -86,11 +92,11 @@ algo:
     schedule: fixed
     desired_kl: 0.01
 seed: 0
-max_iterations: 9000
-run_name: polish
+max_iterations: 8501
+run_name: torso
 resume: true
-run_dir: runs/teacher/polish
-resume_from: runs/teacher/default/model_4900.pt
+run_dir: runs/teacher/torso
+resume_from: runs/teacher/polish/model_7500.pt
 resume_from_std_scale: 1.0
 torch_threads: 1
 symmetry: false
