@@ -48,18 +48,50 @@ def _write_text_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def _log_starts(logs: list[dict]) -> list[int]:
+    """The first logged iteration of each run's log (0 for an empty log)."""
+    return [min((it for series in log.values() for it, _ in series), default=0) for log in logs]
+
+
 def lineage_scalars(runs: list[Path]) -> dict[str, list[tuple[int, float]]]:
     """Scalars of a run continued from others (``runs`` oldest first, e.g. a fine-tuning run
     started with ``resume_from`` a checkpoint of its parent): each run's log counts up to the
     iteration where the next run's log begins."""
     logs = [read_scalars(r) for r in runs]
-    starts = [min((it for series in log.values() for it, _ in series), default=0) for log in logs]
+    starts = _log_starts(logs)
     merged: dict[str, list[tuple[int, float]]] = {}
     for k, log in enumerate(logs):
         until = starts[k + 1] if k + 1 < len(logs) else float("inf")
         for tag, series in log.items():
             merged.setdefault(tag, []).extend((it, v) for it, v in series if it < until)
     return merged
+
+
+def _shell_word(s: str) -> str:
+    return f'"{s}"' if any(c in s for c in "[]{},*?$ ") else s
+
+
+def reproduce_commands(runs: list[Path], iterations: int) -> list[str]:
+    """The ``ceer-train`` commands that remake a lineage (``runs`` oldest first; the last one
+    ends after ``iterations``): each run's own Hydra overrides (``.hydra/overrides.yaml``),
+    its ``max_iterations`` set to where the next run took over, and a continued run's
+    ``resume_from`` pointed at the parent checkpoint it started from. (A ``resume_from`` of a
+    shipped ``checkpoints/...`` file would name whatever is shipped there now.)"""
+    starts = _log_starts([read_scalars(r) for r in runs])
+    out = []
+    for k, run in enumerate(runs):
+        path = run / ".hydra" / "overrides.yaml"
+        if path.is_file():
+            overrides = [str(o) for o in OmegaConf.load(path)]
+        else:  # a run made without Hydra's command line
+            cfg = OmegaConf.load(run / "config.yaml")
+            overrides = [f"stage={cfg.stage.name}", f"run_name={cfg.run_name}"]
+        overrides = [o for o in overrides if not o.startswith(("max_iterations=", "resume_from="))]
+        if k > 0:
+            overrides.append(f"resume_from={runs[k - 1] / f'model_{starts[k] - 1}.pt'}")
+        end = starts[k + 1] if k + 1 < len(runs) else iterations
+        out.append(" ".join(["ceer-train", *map(_shell_word, overrides), f"max_iterations={end}"]))
+    return out
 
 
 def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path | None = None,
@@ -94,7 +126,7 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
         "train_wall_s": round(total, 1), "stage": cfg.stage.name, "task": cfg.stage.task,
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()} (no GPU)",
         "shipped": dt.date.today().isoformat(), "curve": curve, "eval": results,
-        "reproduce": f"ceer-train stage={cfg.stage.name} run_name={cfg.run_name} max_iterations={iterations}",
+        "reproduce": reproduce_commands([*map(Path, parents), run], iterations),
         "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
     }
     lines = [
@@ -103,7 +135,8 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
         f"- training wall time (collection + learning): {total / 3600:.2f} h",
         f"- machine: {card['machine']}", f"- shipped: {card['shipped']} from `{ckpt}`",
         "- config: `config.yaml` beside this card (the run's resolved Hydra config)",
-        f"- reproduce: `{card['reproduce']}`", f"- continue training: `{card['continue']}`", "",
+        "- reproduce, in order:", *[f"  {k + 1}. `{c}`" for k, c in enumerate(card["reproduce"])],
+        f"- continue training: `{card['continue']}`", "",
     ]
     if notes is not None:
         lines += [Path(notes).read_text().strip(), ""]

@@ -74,6 +74,12 @@ def test_train_then_resume(tmp_path):
     merged = lineage_scalars([run, other])
     assert [it for it, _ in merged["Perf/collection_time"]] == [0, 1, 2, 3, 4, 5]
     assert card["iterations"] == 6
+    # the commands that remake the lineage: each run's overrides, where the next one took over
+    first, second = card["reproduce"]
+    assert f"run_dir={run} " in first and first.endswith("max_iterations=4")
+    assert '"algo.actor.hidden_dims=[16]"' in first  # quoted for the shell
+    assert f"run_dir={other} " in second and second.endswith("max_iterations=6")
+    assert f"resume_from={run / 'model_3.pt'}" in second and second.count("resume_from=") == 1
     expected = wall(read_scalars(run), range(4)) + wall(read_scalars(other), [4, 5])
     assert card["train_wall_s"] == pytest.approx(expected, abs=0.1)
     bad = tmp_path / "bad.json"
