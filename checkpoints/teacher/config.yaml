@@ -92,7 +92,7 @@ algo:
     schedule: fixed
     desired_kl: 0.01
 seed: 0
-max_iterations: 8501
+max_iterations: 9251
 run_name: torso
 resume: true
 run_dir: runs/teacher/torso
