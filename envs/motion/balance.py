@@ -8,7 +8,7 @@ horizontal plane. Two uses:
 * measuring a clip (``support_margin_m``): the signed distance of its LIPM ZMP to the
   support polygon, per frame (``ceer-motions inspect`` prints it);
 * planning one (``lipm_com_from_zmp``): the bounded CoM trajectory whose ZMP is a given
-  path, which the procedural generator hands to its IK as a CoM task.
+  path, which the balanced procedural generator makes its IK follow.
 
 Units: metres, seconds; world frame, z up.
 """
@@ -16,6 +16,8 @@ Units: metres, seconds; world frame, z up.
 from __future__ import annotations
 
 import numpy as np
+
+from ceer_envs.motion.kinematics import G1Kinematics
 
 GRAVITY_M_S2 = 9.81
 
@@ -95,15 +97,13 @@ def signed_distance_in_polygon(poly: np.ndarray, point: np.ndarray) -> float:
     return nearest if inside else -nearest
 
 
-def support_margin_m(clip, kinematics=None, stance_height_m: float = 0.02) -> np.ndarray:
+def support_margin_m(clip, kinematics: G1Kinematics | None = None, stance_height_m: float = 0.02) -> np.ndarray:
     """Per frame (T,): signed distance (m) of the clip's LIPM ZMP to its support polygon,
     positive inside; NaN where no foot is on the ground.
 
     The support polygon is the convex hull of the collision capsules of the feet whose lowest
     point is below ``stance_height_m``: the hull of the capsules' axis ends grown by their
     radius (all of a foot's capsules share one radius)."""
-    from ceer_envs.motion.kinematics import G1Kinematics
-
     kin = kinematics or G1Kinematics.shared()
     com, ends, lowest = kin.com_and_feet(clip)
     zmp = zmp_from_com(com, 1.0 / clip.fps)
