@@ -86,8 +86,9 @@ def reproduce_commands(runs: list[Path], iterations: int) -> list[str]:
         else:  # a run made without Hydra's command line
             cfg = OmegaConf.load(run / "config.yaml")
             overrides = [f"stage={cfg.stage.name}", f"run_name={cfg.run_name}"]
-        overrides = [o for o in overrides if not o.startswith(("max_iterations=", "resume_from="))]
-        if k > 0:
+        overrides = [o for o in overrides if not o.startswith("max_iterations=")]
+        if k > 0:  # the oldest run keeps its own resume_from, if it had one
+            overrides = [o for o in overrides if not o.startswith("resume_from=")]
             overrides.append(f"resume_from={runs[k - 1] / f'model_{starts[k] - 1}.pt'}")
         end = starts[k + 1] if k + 1 < len(runs) else iterations
         out.append(" ".join(["ceer-train", *map(_shell_word, overrides), f"max_iterations={end}"]))

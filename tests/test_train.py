@@ -87,8 +87,9 @@ def test_train_then_resume(tmp_path):
     with pytest.raises(KeyError):
         ship(other, tmp_path / "bad_card", [bad])
     assert not (tmp_path / "bad_card").exists()
-    assert ship(other, tmp_path / "alone", [])["train_wall_s"] == pytest.approx(wall(read_scalars(other), [4, 5]),
-                                                                                 abs=0.1)
+    alone = ship(other, tmp_path / "alone", [])
+    assert alone["train_wall_s"] == pytest.approx(wall(read_scalars(other), [4, 5]), abs=0.1)
+    assert f"resume_from={run / 'model_3.pt'}" in alone["reproduce"][0]  # a lone run keeps its own start
 
 
 def test_rsl_env_hands_out_fresh_observations():
