@@ -58,7 +58,10 @@ def lineage_scalars(runs: list[Path]) -> dict[str, list[tuple[int, float]]]:
     started with ``resume_from`` a checkpoint of its parent): each run's log counts up to the
     iteration where the next run's log begins."""
     logs = [read_scalars(r) for r in runs]
-    starts = _log_starts(logs)
+    return _merge_lineage(logs, _log_starts(logs))
+
+
+def _merge_lineage(logs: list[dict], starts: list[int]) -> dict[str, list[tuple[int, float]]]:
     merged: dict[str, list[tuple[int, float]]] = {}
     for k, log in enumerate(logs):
         until = starts[k + 1] if k + 1 < len(logs) else float("inf")
@@ -71,13 +74,13 @@ def _shell_word(s: str) -> str:
     return f'"{s}"' if any(c in s for c in "[]{},*?$ ") else s
 
 
-def reproduce_commands(runs: list[Path], iterations: int) -> list[str]:
-    """The ``ceer-train`` commands that remake a lineage (``runs`` oldest first; the last one
-    ends after ``iterations``): each run's own Hydra overrides (``.hydra/overrides.yaml``),
-    its ``max_iterations`` set to where the next run took over, and a continued run's
-    ``resume_from`` pointed at the parent checkpoint it started from. (A ``resume_from`` of a
-    shipped ``checkpoints/...`` file would name whatever is shipped there now.)"""
-    starts = _log_starts([read_scalars(r) for r in runs])
+def reproduce_commands(runs: list[Path], starts: list[int], iterations: int) -> list[str]:
+    """The ``ceer-train`` commands that remake a lineage (``runs`` oldest first, ``starts``
+    the first logged iteration of each; the last one ends after ``iterations``): each run's
+    own Hydra overrides (``.hydra/overrides.yaml``), its ``max_iterations`` set to where the
+    next run took over, and a continued run's ``resume_from`` pointed at the parent checkpoint
+    it started from. (A ``resume_from`` of a shipped ``checkpoints/...`` file would name
+    whatever is shipped there now.)"""
     out = []
     for k, run in enumerate(runs):
         path = run / ".hydra" / "overrides.yaml"
@@ -107,7 +110,10 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
     cfg = OmegaConf.load(run / "config.yaml")
     state = torch.load(ckpt, map_location="cpu", weights_only=False)
     iterations = int(state["iter"]) + 1
-    scalars = lineage_scalars([*map(Path, parents), run])
+    lineage = [*map(Path, parents), run]
+    logs = [read_scalars(r) for r in lineage]  # read once: the curve and the commands' iterations
+    starts = _log_starts(logs)
+    scalars = _merge_lineage(logs, starts)
     coll = dict(scalars.get("Perf/collection_time", []))
     learn = dict(scalars.get("Perf/learning_time", []))
     wall = {}
@@ -127,7 +133,7 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
         "train_wall_s": round(total, 1), "stage": cfg.stage.name, "task": cfg.stage.task,
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()} (no GPU)",
         "shipped": dt.date.today().isoformat(), "curve": curve, "eval": results,
-        "reproduce": reproduce_commands([*map(Path, parents), run], iterations),
+        "reproduce": reproduce_commands(lineage, starts, iterations),
         "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
     }
     lines = [

@@ -97,15 +97,17 @@ def signed_distance_in_polygon(poly: np.ndarray, point: np.ndarray) -> float:
     return nearest if inside else -nearest
 
 
-def support_margin_m(clip, kinematics: G1Kinematics | None = None, stance_height_m: float = 0.02) -> np.ndarray:
+def support_margin_m(clip, kinematics: G1Kinematics | None = None, stance_height_m: float = 0.02,
+                     com_and_feet: tuple | None = None) -> np.ndarray:
     """Per frame (T,): signed distance (m) of the clip's LIPM ZMP to its support polygon,
     positive inside; NaN where no foot is on the ground.
 
     The support polygon is the convex hull of the collision capsules of the feet whose lowest
     point is below ``stance_height_m``: the hull of the capsules' axis ends grown by their
-    radius (all of a foot's capsules share one radius)."""
+    radius (all of a foot's capsules share one radius). ``com_and_feet``: the clip's
+    ``G1Kinematics.com_and_feet``, if the caller has it already (one pass over the frames)."""
     kin = kinematics or G1Kinematics.shared()
-    com, ends, lowest = kin.com_and_feet(clip)
+    com, ends, lowest = com_and_feet if com_and_feet is not None else kin.com_and_feet(clip)
     zmp = zmp_from_com(com, 1.0 / clip.fps)
     radius = float(kin.model.geom_size[kin.foot_geoms()["left"][0], 0])
     out = np.full(len(com), np.nan)

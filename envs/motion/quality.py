@@ -72,7 +72,8 @@ def clip_quality(clip: MotionClip, kinematics: G1Kinematics | None = None) -> tu
     below = rng[:, 0] - JOINT_LIMIT_TOL_RAD - clip.joint_pos
     above = clip.joint_pos - rng[:, 1] - JOINT_LIMIT_TOL_RAD
     excess = np.maximum(below, above)
-    feet = kin.lowest_foot_point(clip)
+    com_and_feet = kin.com_and_feet(clip)  # one forward-kinematics pass: feet heights and balance
+    feet = com_and_feet[2]
     speeds, stance_frames = [], 0
     for side, low in feet.items():
         body = clip.body_index(f"{side}_ankle_roll_link")
@@ -84,7 +85,7 @@ def clip_quality(clip: MotionClip, kinematics: G1Kinematics | None = None) -> tu
     stance_speed = np.concatenate(speeds)
     penetration = max(0.0, -min(float(low.min()) for low in feet.values()))
     voxels = workspace_voxels(commands_from_clip(clip, kin))
-    margin = support_margin_m(clip, kin, stance_height_m=STANCE_HEIGHT_M)
+    margin = support_margin_m(clip, kin, stance_height_m=STANCE_HEIGHT_M, com_and_feet=com_and_feet)
     margin = margin[np.isfinite(margin)]
     q = ClipQuality(
         name=clip.name,
