@@ -86,6 +86,26 @@ def test_teacher_reward_override_reaches_env():
     assert cfg.algo.obs_groups.actor == ["ref_joints", "proprio", "privileged"]
 
 
+def test_fall_penalty_weight_reaches_env_and_fires_on_falls():
+    from hydra import compose, initialize_config_module
+
+    from ceer_rl.config import make_env
+
+    with initialize_config_module(config_module="ceer_conf", version_base=None):
+        cfg = compose(config_name="config", overrides=["stage=teacher", "reward.fall=-30", "env.num_envs=8",
+                                                       "env.sim_threads=1"])
+    env = make_env(cfg)
+    env.reset(seed=0)
+    fell = 0
+    for _ in range(60):  # zero actions: the robots fall
+        _, _, terminated, _, info = env.step(np.zeros((8, 29), np.float32))
+        masks = env.terminations.masks
+        falls = terminated & (masks["anchor_height"] | masks["anchor_orientation"])
+        np.testing.assert_allclose(info["reward_terms"]["fall"], np.where(falls, -30.0 * env.step_dt, 0.0))
+        fell += int(falls.sum())
+    assert fell > 0
+
+
 def test_failed_episodes_feed_the_adaptive_bins():
     env = make_vec_env("CEER/G1Track-v0", num_envs=16, seed=0, nthread=1)
     env.reset(seed=0)

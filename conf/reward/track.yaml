@@ -16,3 +16,4 @@ torque: -1.0e-5
 undesired_contacts: -0.1
 alive: 0.5
 termination: -20.0
+fall: 0.0          # extra penalty when the episode ends by a fall (pelvis height or tilt), on top of termination

@@ -23,6 +23,22 @@ def terminated(env: CeerVectorEnv) -> np.ndarray:
     return env.terminated.astype(np.float64)
 
 
+def terminated_by(env: CeerVectorEnv, terms: tuple[str, ...]) -> np.ndarray:
+    """1 for worlds that ended at this step by one of the termination terms named in ``terms``.
+
+    With a negative weight it is a penalty for one kind of failure on top of ``terminated``'s,
+    e.g. ``terms=("anchor_height", "anchor_orientation")`` for falls only.
+    """
+    masks = env.terminations.masks
+    unknown = [t for t in terms if t not in masks]
+    if unknown:
+        raise KeyError(f"terminated_by: {unknown} are not termination terms of this task; expected some of {sorted(masks)}")
+    out = np.zeros(env.num_envs, dtype=bool)
+    for t in terms:
+        out |= masks[t]
+    return (out & env.terminated).astype(np.float64)
+
+
 def upright_exp(env: CeerVectorEnv, sigma: float = 0.25) -> np.ndarray:
     """exp(-|g_xy|^2 / sigma^2) of the pelvis-frame gravity's tilt components."""
     g = math_np.projected_gravity(state.root_quat_w(env))

@@ -97,6 +97,7 @@ def make_track_cfg(
         "undesired_contacts": Term(trk.undesired_contacts, weight=-0.1),
         "alive": Term(rew.alive, weight=0.5),
         "termination": Term(rew.terminated, weight=-20.0),
+        "fall": Term(rew.terminated_by, weight=0.0, params={"terms": ("anchor_height", "anchor_orientation")}),
     }
     terminations = {
         "time_out": TerminationTerm(term.time_out, time_out=True),
