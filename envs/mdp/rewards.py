@@ -32,7 +32,8 @@ def terminated_by(env: CeerVectorEnv, terms: tuple[str, ...]) -> np.ndarray:
     masks = env.terminations.masks
     unknown = [t for t in terms if t not in masks]
     if unknown:
-        raise KeyError(f"terminated_by: {unknown} are not termination terms of this task; expected some of {sorted(masks)}")
+        raise KeyError(f"terminated_by: {unknown} are not termination terms of this task; "
+                       f"expected some of {sorted(masks)}")
     out = np.zeros(env.num_envs, dtype=bool)
     for t in terms:
         out |= masks[t]
