@@ -94,6 +94,7 @@ def evaluation_config(cfg, motions: list[Path], pushes: str = "default", source:
         raise ValueError(f"--pushes {pushes}: expected one of {', '.join(PUSH_MODES)}")
     tk = cfg.env.task_kwargs
     tk.motions = [str(m) for m in motions]
+    tk.extra_motions = None
     tk.split = None
     tk.randomize = False
     tk.forces = pushes in ("default", "springs")

@@ -136,6 +136,28 @@ def test_clip_paths_filter_split_scene_and_category(tmp_path):
     assert clip_paths({"clips": clips}, split="held_out", lib=tmp_path) == [tmp_path / "b/test.npz"]
 
 
+def test_extra_motions_add_to_the_manifest_split(tmp_path, monkeypatch, kin):
+    """``extra_motions`` (e.g. ``[procedural_stoop]``) adds clips to the manifest's split, by a
+    path or by a folder name in the library cache; a missing one names the field."""
+    from ceer_envs.mdp.motion_reference import load_library
+    from ceer_envs.motion.manifest import write_manifest
+
+    monkeypatch.setenv("CEER_CACHE_DIR", str(tmp_path))
+    lib = tmp_path / "motions"
+    for folder, name in (("a", "walk"), ("a", "test"), ("procedural_stoop", "stoop_0"),
+                         ("procedural_stoop", "stoop_1")):
+        save_motion(_standing_clip(kin, name=name), lib / folder / f"{name}.npz")
+    manifest = write_manifest({"fps": 50, "clips": [
+        {"id": f"a/{n}", "source": "a", "license": "x", "duration_s": 0.4, "split": split}
+        for n, split in (("walk", "train"), ("test", "held_out"))]}, tmp_path / "manifest.yaml")
+    names = lambda extra: sorted(load_library(None, "train", str(manifest), 1.0, extra_motions=extra).names)  # noqa: E731
+    assert names(None) == ["walk"]
+    assert names(["procedural_stoop"]) == ["stoop_0", "stoop_1", "walk"]
+    assert names([str(lib / "procedural_stoop" / "stoop_1.npz")]) == ["stoop_1", "walk"]
+    with pytest.raises(FileNotFoundError, match="extra_motions: nowhere"):
+        load_library(None, "train", str(manifest), 1.0, extra_motions=["nowhere"])
+
+
 def test_committed_manifest_marks_the_slope_crawl_off_the_floor():
     from ceer_envs.motion.manifest import clip_paths
 

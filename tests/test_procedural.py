@@ -11,6 +11,7 @@ from ceer_envs.motion.procedural import (
     generator_version,
     is_balanced,
     min_jerk,
+    stoop_weight,
 )
 from ceer_envs.motion.quality import clip_quality
 
@@ -112,3 +113,50 @@ def test_balanced_clips_keep_the_zmp_over_the_feet(gen):
 
     tilt = np.linalg.norm(math_np.quat_to_rotvec(bal.body_quat_w[:, 0])[:, :2], axis=1)
     assert tilt.max() < 0.3
+
+
+def test_stoop_segments_bend_to_the_floor_like_the_human_box_pick_ups(gen):
+    """Mostly stoops (weight 0.9), 8 s of seed 3: the hips flex past -2.0 rad (-2.22) with the pelvis near 0.5 m
+    (the human box pick-ups: -2.0 to -2.2 rad at 0.48-0.57 m), the hands reach under 0.35 m,
+    and the clip stays clean: planted feet, inside the limits, capped joint speeds."""
+    from ceer_robots.g1 import JOINT_NAMES
+
+    c = ProceduralGenerator(gen.kin, stoop_weight=0.9).generate(8.0, seed=3)
+    assert stoop_weight(c) == pytest.approx(0.9)
+    hips = c.joint_pos[:, [JOINT_NAMES.index(f"{s}_hip_pitch_joint") for s in ("left", "right")]]
+    assert hips.min() < -2.0
+    assert 0.45 < c.root_pos_w[:, 2].min() < 0.62
+    hands = c.body_pos_w[:, [c.body_index(f"{s}_wrist_yaw_link") for s in ("left", "right")], 2]
+    assert hands.max(axis=1).min() < 0.35  # both hands low at once, as around a box
+    q, _ = clip_quality(c)
+    assert q.joint_limit_violations == 0 and q.foot_skating_cm_s < 1.0 and q.ground_penetration_cm < 0.5
+    assert np.abs(c.joint_vel).max() <= JOINT_SPEED_MAX_RAD_S + 1e-6
+    # without stoops (the default) the same seed never bends that far
+    plain = gen.generate(8.0, seed=3)
+    assert stoop_weight(plain) == 0.0
+    assert plain.joint_pos[:, JOINT_NAMES.index("left_hip_pitch_joint")].min() > -1.8
+
+
+def test_stoop_weight_must_be_a_probability(gen):
+    for bad in (-0.1, 1.0, 2.0):
+        with pytest.raises(ValueError, match="stoop_weight"):
+            ProceduralGenerator(gen.kin, stoop_weight=bad)
+
+
+def test_generate_stoops_writes_its_own_folder(tmp_path, monkeypatch):
+    """``--stoops`` clips go to procedural_stoop/ (no manifest lists it), the plain ones stay."""
+    import argparse
+
+    from ceer_envs.motion import load_motion
+    from ceer_envs.motion.cli import cmd_generate
+    from ceer_envs.motion.procedural import STOOPS_CLI_WEIGHT
+
+    monkeypatch.setenv("CEER_CACHE_DIR", str(tmp_path))
+    args = dict(minutes=0.1, clip_s=6.0, seed=3, force=False)
+    cmd_generate(argparse.Namespace(**args))
+    cmd_generate(argparse.Namespace(**args, stoops=True))
+    plain = load_motion(tmp_path / "motions/procedural/procedural_s3_000.npz")
+    stoop = load_motion(tmp_path / "motions/procedural_stoop/procedural_stoop_s3_000.npz")
+    assert stoop_weight(plain) == 0.0 and stoop_weight(stoop) == pytest.approx(STOOPS_CLI_WEIGHT)
+    assert stoop.name == "procedural_stoop_s3_000"
+    assert sorted(p.name for p in (tmp_path / "motions").iterdir()) == ["procedural", "procedural_stoop"]

@@ -3,6 +3,7 @@ sim_threads: 0      # 0: all cores
 obs_noise: true
 task_kwargs:
   motions: null     # null: the clips of motion_data/manifest.yaml with split `split`
+  extra_motions: null  # clips/folders added to those, e.g. [procedural_stoop] (`ceer-motions generate --stoops`)
   split: train
   skip_categories: [Recovery]  # manifest categories left out (fall-and-get-up)
   mirrored_clips: false        # true: every clip's left-right mirror image too

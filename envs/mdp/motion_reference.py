@@ -41,14 +41,18 @@ def default_manifest() -> Path:
 
 def load_library(motions: list[str] | None, split: str | None, manifest: str | None,
                  bin_s: float, skip_categories: tuple[str, ...] = (), mirrored: bool = False,
-                 uniform_ratio: float = DEFAULT_UNIFORM_RATIO) -> MotionLibrary:
+                 uniform_ratio: float = DEFAULT_UNIFORM_RATIO,
+                 extra_motions: list[str] | None = None) -> MotionLibrary:
     """``motions``: explicit files/folders; else the manifest's floor clips of ``split`` in the
     library cache, less those of ``skip_categories``; ``mirrored``: with their mirror images.
     ``uniform_ratio``: the share of episodes that start in a uniformly drawn bin (the rest
-    in proportion to the bins' failure rates)."""
+    in proportion to the bins' failure rates). ``extra_motions``: files/folders added to
+    either (e.g. ``ceer-motions generate --stoops``'s folder, which no manifest lists); a
+    relative path that does not exist is taken in the library cache (``procedural_stoop``)."""
+    extra = [_existing_path(m, "extra_motions") for m in extra_motions or ()]
     if motions:
-        return MotionLibrary.from_paths([Path(m).expanduser() for m in motions], mirrored=mirrored, bin_s=bin_s,
-                                        uniform_ratio=uniform_ratio)
+        return MotionLibrary.from_paths([Path(m).expanduser() for m in motions] + extra, mirrored=mirrored,
+                                        bin_s=bin_s, uniform_ratio=uniform_ratio)
     path = Path(manifest) if manifest else default_manifest()
     if not path.exists():
         raise FileNotFoundError(f"{path}: no motion manifest; pass motions=[...] or run `ceer-motions manifest`")
@@ -57,18 +61,29 @@ def load_library(motions: list[str] | None, split: str | None, manifest: str | N
     if missing:
         raise FileNotFoundError(f"{len(missing)} clips of {path} are not in {library_dir()} (first: {missing[0]}); "
                                 "run `ceer-motions fetch` and `ceer-motions generate --minutes 30`")
-    return MotionLibrary.from_paths(files, mirrored=mirrored, bin_s=bin_s, uniform_ratio=uniform_ratio)
+    return MotionLibrary.from_paths(files + extra, mirrored=mirrored, bin_s=bin_s, uniform_ratio=uniform_ratio)
+
+
+def _existing_path(name: str, field: str) -> Path:
+    path = Path(name).expanduser()
+    if not path.exists() and not path.is_absolute() and (library_dir() / path).exists():
+        path = library_dir() / path
+    if not path.exists():
+        raise FileNotFoundError(f"{field}: {name} is neither a path nor in the library {library_dir()} "
+                                "(expected .npz clips or folders of them)")
+    return path
 
 
 class MotionReference(Component):
     def __init__(self, env: CeerVectorEnv, motions: list[str] | None = None, split: str | None = "train",
                  manifest: str | None = None, bin_s: float = 1.0, skip_categories: tuple[str, ...] = (),
                  mirrored: bool = False, failure_terms: tuple[str, ...] | None = None,
-                 uniform_ratio: float = DEFAULT_UNIFORM_RATIO) -> None:
+                 uniform_ratio: float = DEFAULT_UNIFORM_RATIO, extra_motions: list[str] | None = None) -> None:
         """``failure_terms``: the termination terms that count as an episode's failure for the
         adaptive bins (None: any failure termination); ``uniform_ratio``: the share of episodes
         started in a uniformly drawn bin."""
-        self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored, uniform_ratio)
+        self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored, uniform_ratio,
+                                    extra_motions)
         self.failure_terms = failure_terms
         lib_bodies = self.library.body_names
         model_bodies = tuple(env.model.body(i).name for i in range(1, env.model.nbody))

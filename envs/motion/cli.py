@@ -3,7 +3,7 @@
   ceer-motions fetch                 the pinned G1 clips, converted, and the pinned human clips, retargeted
   ceer-motions retarget [--force]    retarget the pinned human clips (OMOMO, climbs, LAFAN BVH) to the G1
   ceer-motions amass CLIP... --body-model model.npz --out DIR   retarget your AMASS (SMPL-H) clips
-  ceer-motions generate --minutes M [--seed S] [--balanced]   procedural clips (IK) into the library
+  ceer-motions generate --minutes M [--seed S] [--balanced] [--stoops]   procedural clips (IK) into the library
   ceer-motions manifest [--out F]    (re)write motion_data/manifest.yaml from the library
   ceer-motions inspect [PATH ...]    quality table (default: every clip of the library)
   ceer-motions commands CLIP --out F.csv   the clip's 16-D EE-root commands as a command file
@@ -80,19 +80,30 @@ def cmd_amass(args) -> int:
 
 def cmd_generate(args) -> int:
     from ceer_envs.motion.clip import save_motion
-    from ceer_envs.motion.procedural import GENERATOR_VERSION, ProceduralGenerator, generator_version, is_balanced
+    from ceer_envs.motion.procedural import (
+        GENERATOR_VERSION,
+        STOOPS_CLI_WEIGHT,
+        ProceduralGenerator,
+        generator_version,
+        is_balanced,
+        stoop_weight,
+    )
 
-    out_dir = library_dir() / "procedural"
     balanced = bool(getattr(args, "balanced", False))
-    gen = ProceduralGenerator(balanced=balanced)
+    stoops = STOOPS_CLI_WEIGHT if getattr(args, "stoops", False) else 0.0
+    # stoop clips go to a folder of their own: the manifest's procedural clips stay as they are
+    folder = "procedural_stoop" if stoops else "procedural"
+    out_dir = library_dir() / folder
+    gen = ProceduralGenerator(balanced=balanced, stoop_weight=stoops)
     n = max(1, int(round(args.minutes * 60.0 / args.clip_s)))
     total = 0.0
     for i in range(n):
-        name = f"procedural_s{args.seed}_{i:03d}"
+        name = f"{folder}_s{args.seed}_{i:03d}"
         path = out_dir / f"{name}.npz"
         if path.exists() and not args.force:  # resumable: clips are deterministic by (seed, index, version)
             cached = load_motion(path)
-            if generator_version(cached) == GENERATOR_VERSION and is_balanced(cached) == balanced:
+            if (generator_version(cached), is_balanced(cached), stoop_weight(cached)) == \
+                    (GENERATOR_VERSION, balanced, stoops):
                 total += cached.duration_s
                 continue
             print(f"{path.name}: made by generator version {generator_version(cached)}"
@@ -102,7 +113,7 @@ def cmd_generate(args) -> int:
         save_motion(clip, path)
         total += clip.duration_s
         print(f"[{i + 1}/{n}] {path.name}: {clip.duration_s:.1f} s (total {total / 60:.1f} min)", flush=True)
-    print(f"procedural: {n} clips, {total / 60:.1f} min in {out_dir}")
+    print(f"{folder}: {n} clips, {total / 60:.1f} min in {out_dir}")
     return 0
 
 
@@ -182,6 +193,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--balanced", action="store_true",
                    help="hold the CoM on the LIPM path of a planned ZMP (remakes unbalanced clips; "
                         "without it, balanced clips are remade unbalanced)")
+    p.add_argument("--stoops", action="store_true",
+                   help="add fast picks from the floor (a third of the segments) and write the clips to "
+                        "procedural_stoop/, outside the manifest; train on them with "
+                        "env.task_kwargs.extra_motions")
     p.set_defaults(func=cmd_generate)
     p = sub.add_parser("manifest", help="write the manifest from the library")
     p.add_argument("--out", type=Path, default=DEFAULT_MANIFEST)

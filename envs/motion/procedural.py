@@ -9,7 +9,11 @@ followed by a hold:
   bend at the waist for low targets;
 * ``step``: one foot moves to a new planted pose (the pelvis shifts over the stance
   foot first);
-* ``turn``: two steps that rotate both feet about the pelvis.
+* ``turn``: two steps that rotate both feet about the pelvis;
+* ``stoop`` (only with ``stoop_weight > 0``, ``ceer-motions generate --stoops``; off by
+  default): a fast pick-from-the-floor bend of ``STOOP``'s ranges (pelvis down to about
+  0.5 m and pitched about 1 rad forward, so the hips flex past -2 rad, both hands near the
+  floor in front of the feet), a hold, and a stand back up with the hands at a carry.
 
 Balance (``balanced=True``, ``ceer-motions generate --balanced``; off by default): every
 frame's zero-moment point (ZMP) is planned on the support centre of the planted feet
@@ -54,6 +58,24 @@ REGIONS: dict[str, dict] = {
     "rest": {"x": (0.05, 0.25), "y": (0.15, 0.30), "z": (0.55, 0.85)},
 }
 SEGMENT_WEIGHTS = {"reach": 0.7, "step": 0.15, "turn": 0.15}
+"""The segment kinds' probabilities; ``stoop_weight`` adds ``stoop`` (the others scale down)."""
+STOOP: dict[str, tuple[float, float]] = {
+    # the bottom of a two-hand pick from the floor, from the human box pick-ups in the library
+    # (OMOMO / holosoma ``sub3_largebox_*``: pelvis at 0.48-0.57 m pitched 0.9-1.2 rad, hips at
+    # -2.0 to -2.2 rad, hands 0.3-0.4 m before the pelvis at 0.16-0.26 m)
+    "pelvis_z": (0.48, 0.60),
+    "pelvis_pitch": (0.85, 1.2),
+    "pelvis_back": (0.0, 0.05),  # m behind the feet's middle
+    "hand_x": (0.28, 0.45),
+    "hand_y": (0.10, 0.22),
+    "hand_z": (0.14, 0.32),
+    "down_s": (0.5, 1.3),
+    "hold_s": (0.2, 1.0),
+    "up_s": (0.6, 1.4),
+}
+STOOPS_CLI_WEIGHT = 0.35
+"""``ceer-motions generate --stoops``: the ``stoop`` segments' probability (40 s of seed 7 then
+spend 5.5 s with the hips flexed past -1.6 rad, down to -2.2 rad with the pelvis at 0.50 m)."""
 IK_GAIN = 0.5
 HAND_LM_DAMPING = 1.0
 IK_DAMPING = 0.1
@@ -105,7 +127,15 @@ class ProceduralGenerator:
     """Seeded generator of procedural clips on the project's G1."""
 
     def __init__(self, kinematics: G1Kinematics | None = None, ik_iterations: int = 3,
-                 balanced: bool = False) -> None:
+                 balanced: bool = False, stoop_weight: float = 0.0) -> None:
+        if not 0.0 <= stoop_weight < 1.0:
+            raise ValueError(f"stoop_weight: expected a probability in [0, 1), got {stoop_weight}")
+        self.stoop_weight = float(stoop_weight)
+        """The ``stoop`` segments' probability; stored in each clip as ``extras["stoop_weight"]``."""
+        weights = {k: (1.0 - self.stoop_weight) * w for k, w in SEGMENT_WEIGHTS.items()}
+        if self.stoop_weight > 0:
+            weights["stoop"] = self.stoop_weight
+        self.segment_weights = weights
         self.balanced = balanced
         """Hold the CoM on the LIPM path of a planned ZMP (module docstring); stored in each
         clip as ``extras["balanced"]``."""
@@ -189,6 +219,26 @@ class ProceduralGenerator:
         new.pelvis_pitch = float(rng.uniform(-0.05, 0.25) if low < 0.5 else rng.uniform(-0.05, 0.1))
         new.pelvis_yaw = cur.pelvis_yaw + float(rng.uniform(-0.2, 0.2))
         return new
+
+    def _sample_stoop(self, rng: np.random.Generator, cur: _Targets) -> tuple[_Targets, _Targets]:
+        """The bottom of a pick from the floor and the carry pose after it (``STOOP``)."""
+        low = cur.copy()
+        heading = math_np.quat_from_yaw(np.array(cur.pelvis_yaw))
+        back = math_np.quat_rotate(heading, np.array([rng.uniform(*STOOP["pelvis_back"]), 0.0, 0.0]))[:2]
+        low.pelvis_xy = self._feet_mid(cur) - back
+        low.pelvis_z = float(rng.uniform(*STOOP["pelvis_z"]))
+        low.pelvis_pitch = float(rng.uniform(*STOOP["pelvis_pitch"]))
+        x, y = rng.uniform(*STOOP["hand_x"]), rng.uniform(*STOOP["hand_y"])
+        for k, sign in enumerate((1.0, -1.0)):  # about symmetric, as around a box
+            low.hands_h[k] = (x + rng.normal(0, 0.02), sign * (y + rng.normal(0, 0.02)), rng.uniform(*STOOP["hand_z"]))
+        up = low.copy()
+        up.pelvis_xy = self._feet_mid(cur)
+        hold = REGIONS["hold"]
+        x, y, z = (rng.uniform(*hold[a]) for a in ("x", "y", "z"))
+        up.hands_h = np.array([(x, y, z), (x, -y, z)])
+        up.pelvis_z = float(rng.uniform(0.72, 0.78))
+        up.pelvis_pitch = float(rng.uniform(-0.05, 0.1))
+        return low, up
 
     def _feet_mid(self, t: _Targets) -> np.ndarray:
         return 0.5 * (t.feet["left"][0] + t.feet["right"][0])
@@ -282,8 +332,15 @@ class ProceduralGenerator:
         for _ in range(5):
             plan.append(_FramePlan(cur.copy(), None, 0.0, cur.pelvis_xy.copy(), self._support_mid(cur)))
         while len(plan) / FPS < duration_s:
-            kind = rng.choice(list(SEGMENT_WEIGHTS), p=list(SEGMENT_WEIGHTS.values()))
-            if kind == "reach":
+            kind = rng.choice(list(self.segment_weights), p=list(self.segment_weights.values()))
+            if kind == "stoop":
+                low, up = self._sample_stoop(rng, cur)
+                move(cur, low, float(rng.uniform(*STOOP["down_s"])))
+                move(low, low, float(rng.uniform(*STOOP["hold_s"])))
+                move(low, up, float(rng.uniform(*STOOP["up_s"])))
+                cur = up
+                move(cur, cur, float(rng.uniform(0.2, 0.8)))
+            elif kind == "reach":
                 nxt = self._sample_reach(rng, cur)
                 move(cur, nxt, float(rng.uniform(1.0, 2.5)))
                 hold = cur = nxt
@@ -340,6 +397,7 @@ class ProceduralGenerator:
                                                   name=name or f"procedural_{seed:04d}")
         clip.extras["generator_version"] = np.array(GENERATOR_VERSION)
         clip.extras["balanced"] = np.array(self.balanced)
+        clip.extras["stoop_weight"] = np.array(self.stoop_weight)
         return clip
 
 
@@ -351,6 +409,11 @@ def generator_version(clip: MotionClip) -> int:
 def is_balanced(clip: MotionClip) -> bool:
     """Whether a procedural clip was made with ``balanced=True`` (clips before the flag: no)."""
     return bool(clip.extras.get("balanced", False))
+
+
+def stoop_weight(clip: MotionClip) -> float:
+    """The ``stoop`` segments' probability a procedural clip was made with (clips before it: 0)."""
+    return float(clip.extras.get("stoop_weight", 0.0))
 
 
 def _blend(a: _Targets, b: _Targets, s: float) -> _Targets:

@@ -24,6 +24,7 @@ from ceer_robots.g1 import CollisionSet, G1Options
 
 def make_track_cfg(
     motions: list[str] | None = None,
+    extra_motions: list[str] | None = None,
     split: str | None = "train",
     manifest: str | None = None,
     skip_categories: tuple[str, ...] = ("Recovery",),
@@ -41,6 +42,8 @@ def make_track_cfg(
     force_mode_probs: tuple[float, ...] | None = None,
 ) -> EnvCfg:
     """The tracking task. ``motions``: clip files/folders (default: the manifest's ``split``).
+    ``extra_motions``: clip files/folders added to those (e.g. ``ceer-motions generate
+    --stoops``'s ``$CEER_CACHE_DIR/motions/procedural_stoop``).
 
     ``skip_categories``: manifest categories left out of the library (default: the
     fall-and-get-up ``Recovery`` clip, which lies on the floor, which a loco-manipulation
@@ -117,7 +120,8 @@ def make_track_cfg(
     metrics = {name: Term(fn) for name, fn in (("ee_error_m", trk.ee_error_m), ("anchor_error_m", trk.anchor_error_m),
                                                 ("joint_error_rad", trk.joint_error_rad),
                                                 ("external_force_n", trk.external_force_n))}
-    components = {"motion": make_motion_reference(motions=motions, split=split, manifest=manifest,
+    components = {"motion": make_motion_reference(motions=motions, extra_motions=extra_motions, split=split,
+                                                  manifest=manifest,
                                                   skip_categories=tuple(skip_categories),
                                                   mirrored=mirrored_clips,
                                                   failure_terms=None if bin_failures is None else tuple(bin_failures),
