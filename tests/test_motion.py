@@ -243,8 +243,8 @@ def test_bins_state_survives_a_changed_library(kin):
     c, a_short = _standing_clip(kin, frames=11, name="c"), _standing_clip(kin, frames=31, name="a")
     new = MotionLibrary([c, b, a_short], bin_s=0.1)  # bins: c 0-1, b 2-6, a 7-12
     assert new.load_state_dict(state) == 1
-    expected = np.zeros(13)
-    expected[6] = 0.1  # b's last bin
+    expected = np.full(13, 0.02)  # the clips the saved run never tried: b's mean rate, 0.1 / 5
+    expected[2:7] = [0.0, 0.0, 0.0, 0.0, 0.1]  # b as saved (its last bin failed)
     np.testing.assert_allclose(new.bin_failure_rate, expected)
     same = MotionLibrary([a, b], bin_s=0.1)
     assert same.load_state_dict(state) == 2

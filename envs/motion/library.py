@@ -106,7 +106,10 @@ class MotionLibrary:
 
     def load_state_dict(self, state: dict) -> int:
         """Restore the failure rates of the clips that ``state`` and this library share (same
-        name, same number of bins); other clips keep theirs. Returns the number restored."""
+        name, same number of bins). The other clips' bins, which the saved run never tried,
+        start at the restored bins' mean rate: at 0 only the uniform share would ever start
+        an episode in a clip added on a resume (0.2 % of the episodes per 60 s clip in a library
+        of 2,900 bins). Returns the number of clips restored."""
         names, counts, rates = state["clip_names"], state["clip_bins"], np.asarray(state["bin_failure_rate"], float)
         if len(names) != len(counts) or int(np.sum(counts)) != len(rates):
             raise ValueError(f"motion library state: {len(names)} clip names, {len(counts)} bin counts "
@@ -116,12 +119,16 @@ class MotionLibrary:
         own_start = np.searchsorted(self.bin_clip, np.arange(self.num_clips))
         index = {n: i for i, n in enumerate(self.names)}
         restored = 0
+        seen = np.zeros(len(self.bin_failure_rate), dtype=bool)
         for i, name in enumerate(names):
             j = index.get(name)
             if j is not None and own_counts[j] == counts[i]:
                 self.bin_failure_rate[own_start[j]:own_start[j] + counts[i]] = \
                     rates[saved_start[i]:saved_start[i] + counts[i]]
                 restored += 1
+                seen[own_start[j]:own_start[j] + counts[i]] = True
+        if restored and not seen.all():
+            self.bin_failure_rate[~seen] = self.bin_failure_rate[seen].mean()
         return restored
 
     def failure_rate_by_group(self) -> dict[str, float]:
