@@ -1,9 +1,11 @@
 env:
   num_envs: 256
-  sim_threads: 0
+  sim_threads: 1
   obs_noise: true
   task_kwargs:
     motions: null
+    extra_motions:
+    - procedural_stoop
     split: train
     skip_categories:
     - Recovery
@@ -25,7 +27,9 @@ env:
     - 0.15
     - 0.15
     - 0.5
-    bin_failures: null
+    bin_failures:
+    - anchor_height
+    - anchor_orientation
 reward:
   ee_impedance: 1.0
   force_excess: -0.05
@@ -44,6 +48,7 @@ reward:
   undesired_contacts: -0.1
   alive: 0.5
   termination: -20.0
+  fall: 0.0
 algo:
   num_steps_per_env: 24
   save_interval: 50
@@ -92,15 +97,15 @@ algo:
     schedule: fixed
     desired_kl: 0.01
 seed: 0
-max_iterations: 9251
-run_name: torso
+max_iterations: 14000
+run_name: stoop
 resume: true
-run_dir: runs/teacher/torso
-resume_from: runs/teacher/polish/model_7500.pt
+run_dir: runs/teacher/stoop
+resume_from: runs/teacher/torso_fb/model_11200.pt
 resume_from_std_scale: 1.0
 torch_threads: 1
 symmetry: false
-learner_threads: 0
+learner_threads: 1
 stage:
   name: teacher
   task: CEER/G1Track-v0
