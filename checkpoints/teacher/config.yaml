@@ -98,9 +98,9 @@ algo:
     desired_kl: 0.01
 seed: 0
 max_iterations: 14000
-run_name: stoop
+run_name: stoop_prior
 resume: true
-run_dir: runs/teacher/stoop
+run_dir: runs/teacher/stoop_prior
 resume_from: runs/teacher/torso_fb/model_11200.pt
 resume_from_std_scale: 1.0
 torch_threads: 1
