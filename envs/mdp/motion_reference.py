@@ -70,7 +70,8 @@ def _existing_path(name: str, field: str) -> Path:
         path = library_dir() / path
     if not path.exists():
         raise FileNotFoundError(f"{field}: {name} is neither a path nor in the library {library_dir()} "
-                                "(expected .npz clips or folders of them)")
+                                "(expected .npz clips or folders of them; `ceer-motions generate --stoops "
+                                "--minutes 12 --seed 1` makes procedural_stoop)")
     return path
 
 

@@ -107,8 +107,9 @@ def cmd_generate(args) -> int:
                 total += cached.duration_s
                 continue
             print(f"{path.name}: made by generator version {generator_version(cached)}"
-                  f"{' balanced' if is_balanced(cached) else ''}, remaking it with version {GENERATOR_VERSION}"
-                  f"{' balanced' if balanced else ''}", flush=True)
+                  f"{' balanced' if is_balanced(cached) else ''} (stoop weight {stoop_weight(cached)}), "
+                  f"remaking it with version {GENERATOR_VERSION}{' balanced' if balanced else ''} "
+                  f"(stoop weight {stoops})", flush=True)
         clip = gen.generate(args.clip_s, seed=args.seed * 100_003 + i, name=name)
         save_motion(clip, path)
         total += clip.duration_s
