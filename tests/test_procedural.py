@@ -160,3 +160,30 @@ def test_generate_stoops_writes_its_own_folder(tmp_path, monkeypatch):
     assert stoop_weight(plain) == 0.0 and stoop_weight(stoop) == pytest.approx(STOOPS_CLI_WEIGHT)
     assert stoop.name == "procedural_stoop_s3_000"
     assert sorted(p.name for p in (tmp_path / "motions").iterdir()) == ["procedural", "procedural_stoop"]
+
+
+def test_generate_folder_names_the_folder_and_the_clips(tmp_path, monkeypatch, capsys):
+    """``--folder procedural_more`` writes procedural_more/procedural_more_s3_000.npz (plain clips, same
+    motion as procedural/'s); a path or ``--stoops`` into the manifest's procedural/ is refused, writing nothing."""
+    import argparse
+
+    import numpy as np
+
+    from ceer_envs.motion import load_motion
+    from ceer_envs.motion.cli import cmd_generate
+
+    monkeypatch.setenv("CEER_CACHE_DIR", str(tmp_path))
+    args = dict(minutes=0.1, clip_s=6.0, seed=3, force=False)
+    assert cmd_generate(argparse.Namespace(**args, folder="procedural_more")) == 0
+    assert cmd_generate(argparse.Namespace(**args)) == 0
+    more = load_motion(tmp_path / "motions/procedural_more/procedural_more_s3_000.npz")
+    plain = load_motion(tmp_path / "motions/procedural/procedural_s3_000.npz")
+    assert more.name == "procedural_more_s3_000" and stoop_weight(more) == 0.0
+    np.testing.assert_allclose(more.joint_pos, plain.joint_pos, atol=1e-9)
+    for bad in ("../elsewhere", "a/b"):
+        assert cmd_generate(argparse.Namespace(**args, folder=bad)) == 2
+        assert "--folder" in capsys.readouterr().err
+    assert cmd_generate(argparse.Namespace(**args, stoops=True, folder="procedural")) == 2
+    assert "manifest" in capsys.readouterr().err
+    assert sorted(p.name for p in (tmp_path / "motions").iterdir()) == ["procedural", "procedural_more"]
+    assert [p.name for p in (tmp_path / "motions/procedural").iterdir()] == ["procedural_s3_000.npz"]

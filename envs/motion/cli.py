@@ -3,7 +3,7 @@
   ceer-motions fetch                 the pinned G1 clips, converted, and the pinned human clips, retargeted
   ceer-motions retarget [--force]    retarget the pinned human clips (OMOMO, climbs, LAFAN BVH) to the G1
   ceer-motions amass CLIP... --body-model model.npz --out DIR   retarget your AMASS (SMPL-H) clips
-  ceer-motions generate --minutes M [--seed S] [--balanced] [--stoops]   procedural clips (IK) into the library
+  ceer-motions generate --minutes M [--seed S] [--balanced] [--stoops] [--folder F]  procedural clips (IK)
   ceer-motions manifest [--out F]    (re)write motion_data/manifest.yaml from the library
   ceer-motions inspect [PATH ...]    quality table (default: every clip of the library)
   ceer-motions commands CLIP --out F.csv   the clip's 16-D EE-root commands as a command file
@@ -92,7 +92,15 @@ def cmd_generate(args) -> int:
     balanced = bool(getattr(args, "balanced", False))
     stoops = STOOPS_CLI_WEIGHT if getattr(args, "stoops", False) else 0.0
     # stoop clips go to a folder of their own: the manifest's procedural clips stay as they are
-    folder = "procedural_stoop" if stoops else "procedural"
+    folder = getattr(args, "folder", None) or ("procedural_stoop" if stoops else "procedural")
+    if Path(folder).name != folder or folder in ("", ".", ".."):
+        print(f"ceer-motions: error: --folder {folder!r}: expected a plain folder name in {library_dir()} "
+              "(no slashes)", file=sys.stderr)
+        return 2
+    if stoops and folder == "procedural":
+        print("ceer-motions: error: --stoops --folder procedural would remake the manifest's procedural clips "
+              "with stoops; pick another folder", file=sys.stderr)
+        return 2
     out_dir = library_dir() / folder
     gen = ProceduralGenerator(balanced=balanced, stoop_weight=stoops)
     n = max(1, int(round(args.minutes * 60.0 / args.clip_s)))
@@ -198,6 +206,9 @@ def main(argv: list[str] | None = None) -> int:
                    help="add fast picks from the floor (a third of the segments) and write the clips to "
                         "procedural_stoop/, outside the manifest; train on them with "
                         "env.task_kwargs.extra_motions")
+    p.add_argument("--folder", default=None,
+                   help="library folder (and clip-name prefix) to write to instead of procedural/ or "
+                        "procedural_stoop/, e.g. procedural_s2 for more clips outside the manifest")
     p.set_defaults(func=cmd_generate)
     p = sub.add_parser("manifest", help="write the manifest from the library")
     p.add_argument("--out", type=Path, default=DEFAULT_MANIFEST)
