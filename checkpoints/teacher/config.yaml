@@ -6,6 +6,7 @@ env:
     motions: null
     extra_motions:
     - procedural_stoop
+    - procedural_more
     split: train
     skip_categories:
     - Recovery
@@ -97,11 +98,11 @@ algo:
     schedule: fixed
     desired_kl: 0.01
 seed: 0
-max_iterations: 14000
-run_name: stoop_prior
+max_iterations: 16000
+run_name: more_plain
 resume: true
-run_dir: runs/teacher/stoop_prior
-resume_from: runs/teacher/torso_fb/model_11200.pt
+run_dir: runs/teacher/more_plain
+resume_from: runs/teacher/stoop_prior/model_12800.pt
 resume_from_std_scale: 1.0
 torch_threads: 1
 symmetry: false
