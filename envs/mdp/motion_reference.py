@@ -71,7 +71,8 @@ def _existing_path(name: str, field: str) -> Path:
     if not path.exists():
         raise FileNotFoundError(f"{field}: {name} is neither a path nor in the library {library_dir()} "
                                 "(expected .npz clips or folders of them; `ceer-motions generate --stoops "
-                                "--minutes 12 --seed 1` makes procedural_stoop)")
+                                "--minutes 12 --seed 1` makes procedural_stoop, `ceer-motions generate "
+                                "--folder NAME` makes NAME)")
     return path
 
 

@@ -208,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
                         "env.task_kwargs.extra_motions")
     p.add_argument("--folder", default=None,
                    help="library folder (and clip-name prefix) to write to instead of procedural/ or "
-                        "procedural_stoop/, e.g. procedural_s2 for more clips outside the manifest")
+                        "procedural_stoop/, e.g. procedural_more for more clips outside the manifest")
     p.set_defaults(func=cmd_generate)
     p = sub.add_parser("manifest", help="write the manifest from the library")
     p.add_argument("--out", type=Path, default=DEFAULT_MANIFEST)
