@@ -4,8 +4,9 @@ Copies the run's latest ``model_<it>.pt`` to ``OUT/model.pt`` and its resolved
 ``config.yaml`` beside it (``ceer-eval --policy OUT`` reads both), and writes
 ``OUT/CARD.md`` and ``OUT/card.json``: config, iterations, env steps, wall time,
 machine, the learning curve from the TensorBoard log (with ``--parent RUN``: also the logs
-of the runs it continues), evaluation results (``--eval results.json ...``), and the
-commands that reproduce and continue it.
+of the runs it continues; with ``--parent-card CARD.json``: the card of the shipped checkpoint
+it was resumed from, when those runs are not on this machine), evaluation results
+(``--eval results.json ...``), and the commands that reproduce and continue it.
 """
 
 from __future__ import annotations
@@ -74,13 +75,15 @@ def _shell_word(s: str) -> str:
     return f'"{s}"' if any(c in s for c in "[]{},*?$ ") else s
 
 
-def reproduce_commands(runs: list[Path], starts: list[int], iterations: int) -> list[str]:
+def reproduce_commands(runs: list[Path], starts: list[int], iterations: int,
+                       first_resume: str | None = None) -> list[str]:
     """The ``ceer-train`` commands that remake a lineage (``runs`` oldest first, ``starts``
     the first logged iteration of each; the last one ends after ``iterations``): each run's
     own Hydra overrides (``.hydra/overrides.yaml``), its ``max_iterations`` set to where the
     next run took over, and a continued run's ``resume_from`` pointed at the parent checkpoint
     it started from. (A ``resume_from`` of a shipped ``checkpoints/...`` file would name
-    whatever is shipped there now.)"""
+    whatever is shipped there now: ``first_resume`` replaces the oldest run's, e.g. with the
+    run checkpoint a parent card was shipped from.)"""
     out = []
     for k, run in enumerate(runs):
         path = run / ".hydra" / "overrides.yaml"
@@ -90,20 +93,48 @@ def reproduce_commands(runs: list[Path], starts: list[int], iterations: int) -> 
             cfg = OmegaConf.load(run / "config.yaml")
             overrides = [f"stage={cfg.stage.name}", f"run_name={cfg.run_name}"]
         overrides = [o for o in overrides if not o.startswith("max_iterations=")]
-        if k > 0:  # the oldest run keeps its own resume_from, if it had one
+        start_from = first_resume if k == 0 else str(runs[k - 1] / f"model_{starts[k] - 1}.pt")
+        if start_from is not None:  # else the oldest run keeps its own resume_from, if it had one
             overrides = [o for o in overrides if not o.startswith("resume_from=")]
-            overrides.append(f"resume_from={runs[k - 1] / f'model_{starts[k] - 1}.pt'}")
+            overrides.append(f"resume_from={start_from}")
         end = starts[k + 1] if k + 1 < len(runs) else iterations
         out.append(" ".join(["ceer-train", *map(_shell_word, overrides), f"max_iterations={end}"]))
     return out
 
 
+CURVE_ROW_FIELDS = ("iteration", "wall_s", "env_steps", "mean_episode_length", "mean_reward")
+CARD_FIELDS = {"checkpoint": str, "iterations": int, "train_wall_s": (int, float), "curve": list, "reproduce": list}
+
+
+def read_parent_card(path: Path) -> dict:
+    """The card.json of a shipped checkpoint, checked for what a continuation's card takes from it."""
+    try:
+        card = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path}: cannot read a card.json ({e})") from e
+    if not isinstance(card, dict):
+        raise ValueError(f"{path}: expected a JSON object (a card.json written by ceer_rl.ship)")
+    for field, kind in CARD_FIELDS.items():
+        if not isinstance(card.get(field), kind) or isinstance(card.get(field), bool):
+            raise ValueError(f"{path}: field '{field}' missing or not {getattr(kind, '__name__', 'a number')} "
+                             f"(a card.json written by ceer_rl.ship has it)")
+    if not all(isinstance(c, str) for c in card["reproduce"]):
+        raise ValueError(f"{path}: field 'reproduce' must be a list of command strings")
+    for k, row in enumerate(card["curve"]):
+        if not (isinstance(row, dict) and isinstance(row.get("iteration"), int)
+                and all(isinstance(row.get(f), (int, float)) for f in CURVE_ROW_FIELDS)):
+            raise ValueError(f"{path}: field 'curve' row {k}: expected numbers {', '.join(CURVE_ROW_FIELDS)} "
+                             f"and an integer 'iteration'")
+    return card
+
+
 def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path | None = None,
-         checkpoint: Path | None = None, parents: list[Path] = ()) -> dict:
+         checkpoint: Path | None = None, parents: list[Path] = (), parent_card: Path | None = None) -> dict:
     """Copy the run's latest checkpoint (or ``checkpoint``) and config to ``out`` with CARD.md
     and card.json; ``notes``: a markdown file put into the card under its header (history, status);
     ``parents``: the runs this one continues (oldest first), whose logs give the curve and wall
-    time before it."""
+    time before it; ``parent_card``: the card.json of the shipped checkpoint the oldest of them
+    was resumed from, whose curve, wall time and commands come before theirs."""
     ckpt = Path(checkpoint) if checkpoint is not None else latest_checkpoint(run)
     if ckpt is None or not ckpt.is_file():
         raise FileNotFoundError(f"{checkpoint or run}: no model_<it>.pt")
@@ -113,11 +144,15 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
     lineage = [*map(Path, parents), run]
     logs = [read_scalars(r) for r in lineage]  # read once: the curve and the commands' iterations
     starts = _log_starts(logs)
+    prior = read_parent_card(parent_card) if parent_card is not None else None
+    if prior is not None and starts[0] != prior["iterations"]:
+        raise ValueError(f"{parent_card}: it ends after iteration {prior['iterations']} but {lineage[0]}'s log "
+                         f"starts at {starts[0]}: not a run resumed from that checkpoint")
     scalars = _merge_lineage(logs, starts)
     coll = dict(scalars.get("Perf/collection_time", []))
     learn = dict(scalars.get("Perf/learning_time", []))
     wall = {}
-    total = 0.0
+    total = float(prior["train_wall_s"]) if prior is not None else 0.0
     for it in sorted(i for i in coll if i < iterations):  # the log may run past the checkpoint
         total += coll[it] + learn.get(it, 0.0)
         wall[it] = total
@@ -127,13 +162,17 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
     curve = [{"iteration": it, "wall_s": round(wall.get(it, float("nan")), 1), "env_steps": (it + 1) * steps_per_it,
               "mean_episode_length": round(length[it], 2), "mean_reward": round(reward.get(it, float("nan")), 3)}
              for it in sorted(i for i in length if i < iterations) if it % every == 0 or it == iterations - 1]
+    if prior is not None:
+        curve = [row for row in prior["curve"] if row["iteration"] < starts[0]] + curve
     results = [json.loads(Path(e).read_text()) for e in evals]
     card = {
         "checkpoint": str(ckpt), "iterations": iterations, "env_steps": iterations * steps_per_it,
         "train_wall_s": round(total, 1), "stage": cfg.stage.name, "task": cfg.stage.task,
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()} (no GPU)",
         "shipped": dt.date.today().isoformat(), "curve": curve, "eval": results,
-        "reproduce": reproduce_commands(lineage, starts, iterations),
+        "reproduce": [*(prior["reproduce"] if prior is not None else []),
+                      *reproduce_commands(lineage, starts, iterations,
+                                          prior["checkpoint"] if prior is not None else None)],
         "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
     }
     lines = [
@@ -176,8 +215,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--checkpoint", type=Path, help="a model_<it>.pt of the run (default: the latest)")
     parser.add_argument("--parent", type=Path, action="append", default=[],
                         help="a run this one continues (resume_from); repeat, oldest first")
+    parser.add_argument("--parent-card", type=Path,
+                        help="card.json of the shipped checkpoint the oldest run was resumed from "
+                             "(its curve, wall time and commands come first)")
     args = parser.parse_args(argv)
-    card = ship(args.run, args.out, args.eval, args.every, args.notes, args.checkpoint, args.parent)
+    try:
+        card = ship(args.run, args.out, args.eval, args.every, args.notes, args.checkpoint, args.parent,
+                    args.parent_card)
+    except ValueError as e:
+        parser.exit(2, f"ship: {e}\n")
     print(f"shipped {card['checkpoint']} -> {args.out} ({card['iterations']} iterations)")
 
 

@@ -90,6 +90,39 @@ def test_train_then_resume(tmp_path):
     alone = ship(other, tmp_path / "alone", [])
     assert alone["train_wall_s"] == pytest.approx(wall(read_scalars(other), [4, 5]), abs=0.1)
     assert f"resume_from={run / 'model_3.pt'}" in alone["reproduce"][0]  # a lone run keeps its own start
+    # on a machine without the parent run: its shipped card gives the curve, wall time and commands
+    import json
+
+    from ceer_rl.ship import main as ship_main
+
+    parent = ship(run, tmp_path / "parent", [], every=1)
+    parent_card = json.loads((tmp_path / "parent" / "card.json").read_text())
+    parent_card["checkpoint"] = "elsewhere/model_3.pt"  # where that checkpoint was shipped from
+    # (episodes this short log no episode length, so no curve rows: give the card some by hand,
+    # one of them past where the continuation's log starts)
+    rows = [{"iteration": it, "wall_s": 1.0 + it, "env_steps": 32 * (it + 1), "mean_episode_length": 5.0,
+             "mean_reward": 0.5} for it in (0, 2, 3, 4)]
+    parent_card["curve"] = rows
+    (tmp_path / "parent" / "card.json").write_text(json.dumps(parent_card))
+    carded = ship(other, tmp_path / "carded", [], every=1, parent_card=tmp_path / "parent" / "card.json")
+    assert carded["curve"] == rows[:3]
+    assert carded["train_wall_s"] == pytest.approx(expected, abs=0.2)
+    assert carded["reproduce"][0] == parent["reproduce"][0]
+    assert "resume_from=elsewhere/model_3.pt" in carded["reproduce"][1]
+    assert carded["reproduce"][1].count("resume_from=") == 1
+    with pytest.raises(ValueError, match="not a run resumed from that checkpoint"):
+        ship(run, tmp_path / "wrong", [], parent_card=tmp_path / "parent" / "card.json")
+    bad_card = tmp_path / "bad_card.json"
+    bad_card.write_text('{"checkpoint": "x.pt", "iterations": 4}')
+    with pytest.raises(ValueError, match=r"bad_card.json: field 'train_wall_s' missing"):
+        ship(other, tmp_path / "wrong", [], parent_card=bad_card)
+    with pytest.raises(SystemExit) as exit_info:
+        ship_main(["--run", str(other), "--out", str(tmp_path / "wrong"), "--parent-card", str(bad_card)])
+    assert exit_info.value.code == 2
+    bad_card.write_text(json.dumps({**parent_card, "curve": [{"iteration": 0, "wall_s": 1.0}]}))
+    with pytest.raises(ValueError, match=r"field 'curve' row 0: expected numbers"):
+        ship(other, tmp_path / "wrong", [], parent_card=bad_card)
+    assert not (tmp_path / "wrong").exists()
 
 
 def test_rsl_env_hands_out_fresh_observations():
