@@ -106,6 +106,9 @@ CURVE_ROW_FIELDS = ("iteration", "wall_s", "env_steps", "mean_episode_length", "
 CARD_FIELDS = {"checkpoint": str, "iterations": int, "train_wall_s": (int, float), "curve": list, "reproduce": list}
 
 
+NO_PARENT_CARD = {"checkpoint": None, "train_wall_s": 0.0, "curve": [], "reproduce": []}
+
+
 def read_parent_card(path: Path) -> dict:
     """The card.json of a shipped checkpoint, checked for what a continuation's card takes from it."""
     try:
@@ -135,6 +138,8 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
     ``parents``: the runs this one continues (oldest first), whose logs give the curve and wall
     time before it; ``parent_card``: the card.json of the shipped checkpoint the oldest of them
     was resumed from, whose curve, wall time and commands come before theirs."""
+    # no parent card: an empty one (nothing before the run's own log)
+    prior = read_parent_card(parent_card) if parent_card is not None else NO_PARENT_CARD
     ckpt = Path(checkpoint) if checkpoint is not None else latest_checkpoint(run)
     if ckpt is None or not ckpt.is_file():
         raise FileNotFoundError(f"{checkpoint or run}: no model_<it>.pt")
@@ -144,15 +149,14 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
     lineage = [*map(Path, parents), run]
     logs = [read_scalars(r) for r in lineage]  # read once: the curve and the commands' iterations
     starts = _log_starts(logs)
-    prior = read_parent_card(parent_card) if parent_card is not None else None
-    if prior is not None and starts[0] != prior["iterations"]:
+    if parent_card is not None and starts[0] != prior["iterations"]:
         raise ValueError(f"{parent_card}: it ends after iteration {prior['iterations']} but {lineage[0]}'s log "
                          f"starts at {starts[0]}: not a run resumed from that checkpoint")
     scalars = _merge_lineage(logs, starts)
     coll = dict(scalars.get("Perf/collection_time", []))
     learn = dict(scalars.get("Perf/learning_time", []))
     wall = {}
-    total = float(prior["train_wall_s"]) if prior is not None else 0.0
+    total = float(prior["train_wall_s"])
     for it in sorted(i for i in coll if i < iterations):  # the log may run past the checkpoint
         total += coll[it] + learn.get(it, 0.0)
         wall[it] = total
@@ -162,17 +166,14 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
     curve = [{"iteration": it, "wall_s": round(wall.get(it, float("nan")), 1), "env_steps": (it + 1) * steps_per_it,
               "mean_episode_length": round(length[it], 2), "mean_reward": round(reward.get(it, float("nan")), 3)}
              for it in sorted(i for i in length if i < iterations) if it % every == 0 or it == iterations - 1]
-    if prior is not None:
-        curve = [row for row in prior["curve"] if row["iteration"] < starts[0]] + curve
+    curve = [row for row in prior["curve"] if row["iteration"] < starts[0]] + curve
     results = [json.loads(Path(e).read_text()) for e in evals]
     card = {
         "checkpoint": str(ckpt), "iterations": iterations, "env_steps": iterations * steps_per_it,
         "train_wall_s": round(total, 1), "stage": cfg.stage.name, "task": cfg.stage.task,
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()} (no GPU)",
         "shipped": dt.date.today().isoformat(), "curve": curve, "eval": results,
-        "reproduce": [*(prior["reproduce"] if prior is not None else []),
-                      *reproduce_commands(lineage, starts, iterations,
-                                          prior["checkpoint"] if prior is not None else None)],
+        "reproduce": [*prior["reproduce"], *reproduce_commands(lineage, starts, iterations, prior["checkpoint"])],
         "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
     }
     lines = [

@@ -1,5 +1,6 @@
 """ceer-train writes a run folder with config, logs and checkpoints, and resumes."""
 
+import json
 import subprocess
 import sys
 
@@ -91,8 +92,6 @@ def test_train_then_resume(tmp_path):
     assert alone["train_wall_s"] == pytest.approx(wall(read_scalars(other), [4, 5]), abs=0.1)
     assert f"resume_from={run / 'model_3.pt'}" in alone["reproduce"][0]  # a lone run keeps its own start
     # on a machine without the parent run: its shipped card gives the curve, wall time and commands
-    import json
-
     from ceer_rl.ship import main as ship_main
 
     parent = ship(run, tmp_path / "parent", [], every=1)
