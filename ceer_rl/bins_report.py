@@ -1,9 +1,10 @@
 """Where a tracking run starts its episodes: the adaptive bins kept in a checkpoint.
 
 ``ceer-eval bins --policy PATH [--top N] [--out DIR]`` reads the motion library's bin failure
-rates from a checkpoint's ``env_state`` and the run's ``bin_uniform_ratio`` from the
-``config.yaml`` beside it, and reports which clips take the episodes: the share of episodes
-that start in each clip, and how much of them go to bins that (nearly) always fail.
+rates from a checkpoint's ``env_state`` and the run's ``bin_uniform_ratio`` and
+``bin_group_shares`` from the ``config.yaml`` beside it, and reports which clips take the
+episodes: the share of episodes that start in each clip, and how much of them go to bins
+that (nearly) always fail.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 import torch
 from omegaconf import OmegaConf
 
-from ceer_envs.motion.library import DEFAULT_UNIFORM_RATIO, bin_probabilities
+from ceer_envs.motion.library import DEFAULT_UNIFORM_RATIO, group_share_indices, start_probabilities
 
 ALWAYS_FAILING = 0.9  # a bin whose failure rate is at least this "always fails"
 
@@ -35,14 +36,23 @@ def bins_report(checkpoint: Path, config: Path, top: int = 10) -> dict:
     cfg = OmegaConf.load(config)
     # configs written before the option: the library's default
     ratio = float(OmegaConf.select(cfg, "env.task_kwargs.bin_uniform_ratio", default=DEFAULT_UNIFORM_RATIO))
-    p = bin_probabilities(rate, ratio)
     clip_of_bin = np.repeat(np.arange(len(names)), counts)
+    shares = OmegaConf.select(cfg, "env.task_kwargs.bin_group_shares", default=None)
+    shares = OmegaConf.to_container(shares) if shares else {}
+    if shares and len(lib.get("clip_groups", ())) != len(names):
+        raise ValueError(f"{checkpoint}: {config} sets env.task_kwargs.bin_group_shares but env_state has no "
+                         "clip_groups for its clips (a checkpoint written since they are kept is needed)")
+    group_names = list(dict.fromkeys(lib.get("clip_groups", ())))
+    bin_group = np.array([group_names.index(g) for g in lib["clip_groups"]], int)[clip_of_bin] if shares else None
+    p = start_probabilities(rate, ratio, bin_group, group_share_indices(
+        shares, group_names, field=f"{config}: env.task_kwargs.bin_group_shares"))
     share = np.bincount(clip_of_bin, weights=p, minlength=len(names))
     mean_rate = np.bincount(clip_of_bin, weights=rate, minlength=len(names)) / counts
     failing = rate >= ALWAYS_FAILING
     order = np.argsort(-share, kind="stable")[:top]
     return {
         "checkpoint": str(checkpoint), "iteration": int(state.get("iter", -1)), "uniform_ratio": ratio,
+        "group_shares": shares,
         "bins": int(len(rate)), "clips": len(names),
         "always_failing_bins": int(failing.sum()), "always_failing_share": float(p[failing].sum()),
         "top_clips": [{"clip": names[i], "bins": int(counts[i]), "mean_failure_rate": float(mean_rate[i]),
@@ -52,7 +62,8 @@ def bins_report(checkpoint: Path, config: Path, top: int = 10) -> dict:
 
 def format_report(r: dict) -> str:
     lines = [f"{r['checkpoint']} (iteration {r['iteration']}): {r['clips']} clips, {r['bins']} bins, "
-             f"uniform ratio {r['uniform_ratio']:g}",
+             f"uniform ratio {r['uniform_ratio']:g}"
+             + "".join(f", {g} {s:g} of the starts" for g, s in r.get("group_shares", {}).items()),
              f"bins failing >= {ALWAYS_FAILING:g} of their episodes: {r['always_failing_bins']}, "
              f"taking {100 * r['always_failing_share']:.1f}% of the episodes", "",
              "| clip | bins | mean failure rate | share of episodes |", "|---|---:|---:|---:|"]

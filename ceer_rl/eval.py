@@ -103,6 +103,7 @@ def evaluation_config(cfg, motions: list[Path], pushes: str = "default", source:
     tk.episode_length_s = 1e6  # the clip's end ends an episode
     tk.terminate_on_tracking_error = False  # only falls (and the clip's end) end an episode
     tk.bin_failures = None  # the playlist plays clips in turn: no adaptive bins
+    tk.bin_group_shares = None  # (nor shares of them; the evaluated clips' folders may differ)
     tk.mirrored_clips = False  # the clips asked for, as they are
     cfg.env.obs_noise = False
     return cfg

@@ -217,6 +217,32 @@ def test_uniform_ratio_sets_the_share_of_uniform_starts(kin):
             MotionLibrary([_standing_clip(kin, frames=11)], uniform_ratio=bad)
 
 
+def test_group_shares_fix_the_starts_of_a_folder(kin):
+    from ceer_envs.motion.library import MotionLibrary
+
+    # bins: "long" 0-9 (one clip of 1 s), "short" 10-11 (one of 0.2 s); bin_s 0.1
+    lib = MotionLibrary([_standing_clip(kin, frames=51), _standing_clip(kin, frames=11)], bin_s=0.1,
+                        uniform_ratio=0.5, groups=["long", "short"], group_shares={"short": 0.3})
+    assert len(lib.bin_clip) == 12
+    lib.bin_failure_rate[3] = 1.0  # the only failing bin
+    p = lib.bin_probabilities()
+    # the rest 0.7: 0.5 / 12 per bin, plus 0.5 to bin 3; the share 0.3 over "short"'s 2 bins
+    # (no failures there: evenly)
+    assert p.sum() == pytest.approx(1.0)
+    assert p[3] == pytest.approx(0.7 * (0.5 / 12 + 0.5))
+    assert p[0] == pytest.approx(0.7 * 0.5 / 12)
+    assert p[10] == pytest.approx(0.7 * 0.5 / 12 + 0.15) and p[11] == pytest.approx(p[10])
+    clip_ids, _ = lib.sample(4000, np.random.default_rng(0))
+    assert np.mean(clip_ids == 1) == pytest.approx(p[10:].sum(), abs=0.025)  # 0.3 + 0.7 x 2 x 0.5 / 12
+    assert lib.state_dict()["clip_groups"] == ["long", "short"]
+    with pytest.raises(ValueError, match=r"group_shares: \['walks'\] are not clip groups.*\['long'\]"):
+        MotionLibrary([_standing_clip(kin, frames=11)], groups=["long"], group_shares={"walks": 0.1})
+    for bad in ({"long": -0.1}, {"long": 0.6, "short": 0.5}, {"long": "half"}):
+        with pytest.raises(ValueError, match="expected shares >= 0 of the episode starts that sum to at most 1"):
+            MotionLibrary([_standing_clip(kin, frames=11), _standing_clip(kin, frames=11)], groups=["long", "short"],
+                          group_shares=bad)
+
+
 def test_failure_rate_by_group(kin):
     from ceer_envs.motion.library import MotionLibrary
 

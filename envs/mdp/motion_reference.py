@@ -42,17 +42,19 @@ def default_manifest() -> Path:
 def load_library(motions: list[str] | None, split: str | None, manifest: str | None,
                  bin_s: float, skip_categories: tuple[str, ...] = (), mirrored: bool = False,
                  uniform_ratio: float = DEFAULT_UNIFORM_RATIO,
-                 extra_motions: list[str] | None = None) -> MotionLibrary:
+                 extra_motions: list[str] | None = None,
+                 group_shares: dict[str, float] | None = None) -> MotionLibrary:
     """``motions``: explicit files/folders; else the manifest's floor clips of ``split`` in the
     library cache, less those of ``skip_categories``; ``mirrored``: with their mirror images.
     ``uniform_ratio``: the share of episodes that start in a uniformly drawn bin (the rest
     in proportion to the bins' failure rates). ``extra_motions``: files/folders added to
     either (e.g. ``ceer-motions generate --stoops``'s folder, which no manifest lists); a
-    relative path that does not exist is taken in the library cache (``procedural_stoop``)."""
+    relative path that does not exist is taken in the library cache (``procedural_stoop``).
+    ``group_shares``: fixed shares of the episode starts for clip folders (``{"omomo": 0.05}``)."""
     extra = [_existing_path(m, "extra_motions") for m in extra_motions or ()]
     if motions:
         return MotionLibrary.from_paths([Path(m).expanduser() for m in motions] + extra, mirrored=mirrored,
-                                        bin_s=bin_s, uniform_ratio=uniform_ratio)
+                                        bin_s=bin_s, uniform_ratio=uniform_ratio, group_shares=group_shares)
     path = Path(manifest) if manifest else default_manifest()
     if not path.exists():
         raise FileNotFoundError(f"{path}: no motion manifest; pass motions=[...] or run `ceer-motions manifest`")
@@ -61,7 +63,8 @@ def load_library(motions: list[str] | None, split: str | None, manifest: str | N
     if missing:
         raise FileNotFoundError(f"{len(missing)} clips of {path} are not in {library_dir()} (first: {missing[0]}); "
                                 "run `ceer-motions fetch` and `ceer-motions generate --minutes 30`")
-    return MotionLibrary.from_paths(files + extra, mirrored=mirrored, bin_s=bin_s, uniform_ratio=uniform_ratio)
+    return MotionLibrary.from_paths(files + extra, mirrored=mirrored, bin_s=bin_s, uniform_ratio=uniform_ratio,
+                                    group_shares=group_shares)
 
 
 def _existing_path(name: str, field: str) -> Path:
@@ -80,12 +83,14 @@ class MotionReference(Component):
     def __init__(self, env: CeerVectorEnv, motions: list[str] | None = None, split: str | None = "train",
                  manifest: str | None = None, bin_s: float = 1.0, skip_categories: tuple[str, ...] = (),
                  mirrored: bool = False, failure_terms: tuple[str, ...] | None = None,
-                 uniform_ratio: float = DEFAULT_UNIFORM_RATIO, extra_motions: list[str] | None = None) -> None:
+                 uniform_ratio: float = DEFAULT_UNIFORM_RATIO, extra_motions: list[str] | None = None,
+                 group_shares: dict[str, float] | None = None) -> None:
         """``failure_terms``: the termination terms that count as an episode's failure for the
         adaptive bins (None: any failure termination); ``uniform_ratio``: the share of episodes
-        started in a uniformly drawn bin."""
+        started in a uniformly drawn bin; ``group_shares``: fixed shares of them for some clip
+        folders."""
         self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored, uniform_ratio,
-                                    extra_motions)
+                                    extra_motions, group_shares)
         self.failure_terms = failure_terms
         lib_bodies = self.library.body_names
         model_bodies = tuple(env.model.body(i).name for i in range(1, env.model.nbody))

@@ -44,11 +44,40 @@ def bin_probabilities(failure_rate: np.ndarray, uniform_ratio: float) -> np.ndar
     return (1.0 - uniform_ratio) * weighted + uniform_ratio / nb
 
 
+def start_probabilities(failure_rate: np.ndarray, uniform_ratio: float, bin_group: np.ndarray,
+                        group_shares: dict[int, float]) -> np.ndarray:
+    """Probability that an episode starts in each bin when the clip groups of ``group_shares``
+    (group index -> share) take fixed shares of the episodes: each share is drawn over the
+    group's own bins by :func:`bin_probabilities`, and what is left over over all the bins."""
+    p = (1.0 - sum(group_shares.values())) * bin_probabilities(failure_rate, uniform_ratio)
+    for g, share in group_shares.items():
+        own = bin_group == g
+        p[own] += share * bin_probabilities(failure_rate[own], uniform_ratio)
+    return p
+
+
+def group_share_indices(group_shares: dict[str, float] | None, group_names: list[str],
+                        field: str = "group_shares") -> dict[int, float]:
+    """``group_shares`` by group index, checked: known groups, shares >= 0 that sum to at most 1."""
+    shares = dict(group_shares or {})
+    unknown = [g for g in shares if g not in group_names]
+    if unknown:
+        raise ValueError(f"{field}: {unknown} are not clip groups of this library; expected some of "
+                         f"{group_names} (a clip's group is the folder it is in)")
+    bad = {g: s for g, s in shares.items() if not (isinstance(s, int | float) and s >= 0)}
+    if bad or sum(shares.values()) > 1.0 + 1e-9:
+        raise ValueError(f"{field}: {shares}: expected shares >= 0 of the episode starts that sum to at most 1")
+    return {group_names.index(g): float(s) for g, s in shares.items()}
+
+
 class MotionLibrary:
     def __init__(self, clips: list[MotionClip], bin_s: float = 1.0, uniform_ratio: float = DEFAULT_UNIFORM_RATIO,
-                 failure_ema: float = 0.1, groups: list[str] | None = None) -> None:
+                 failure_ema: float = 0.1, groups: list[str] | None = None,
+                 group_shares: dict[str, float] | None = None) -> None:
         """``groups``: a label per clip (``from_paths``: its folder, e.g. the source) for
-        :meth:`failure_rate_by_group`."""
+        :meth:`failure_rate_by_group`. ``group_shares``: fixed shares of the episode starts
+        for some groups (e.g. ``{"omomo": 0.05}``; :func:`start_probabilities`), so that a
+        group of a few short clips is not lost among thousands of bins of long ones."""
         if not clips:
             raise ValueError("MotionLibrary needs at least one clip")
         if not 0.0 <= uniform_ratio <= 1.0:
@@ -80,6 +109,7 @@ class MotionLibrary:
         self.bin_failure_rate = np.zeros(len(self.bin_clip))
         self._bin_group = np.array([self._group_names.index(g) for g in self.groups])[self.bin_clip]
         self._bins_per_group = np.bincount(self._bin_group, minlength=len(self._group_names))
+        self.group_shares = group_share_indices(group_shares, self._group_names)
         """Moving average of the failure rate of episodes started in each bin."""
 
     @classmethod
@@ -102,7 +132,7 @@ class MotionLibrary:
     def state_dict(self) -> dict:
         """The bins' failure rates with the clip names and bin counts they belong to."""
         return {"clip_names": list(self.names), "clip_bins": np.bincount(self.bin_clip).tolist(),
-                "bin_failure_rate": self.bin_failure_rate.tolist()}
+                "clip_groups": list(self.groups), "bin_failure_rate": self.bin_failure_rate.tolist()}
 
     def load_state_dict(self, state: dict) -> int:
         """Restore the failure rates of the clips that ``state`` and this library share (same
@@ -141,7 +171,7 @@ class MotionLibrary:
         return len(self.names)
 
     def bin_probabilities(self) -> np.ndarray:
-        return bin_probabilities(self.bin_failure_rate, self.uniform_ratio)
+        return start_probabilities(self.bin_failure_rate, self.uniform_ratio, self._bin_group, self.group_shares)
 
     def sample(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """Start points of n episodes: (clip ids (n,), times in s (n,))."""

@@ -39,6 +39,7 @@ def make_track_cfg(
     terminate_on_tracking_error: bool = True,
     bin_failures: tuple[str, ...] | None = None,
     bin_uniform_ratio: float = DEFAULT_UNIFORM_RATIO,
+    bin_group_shares: dict[str, float] | None = None,
     force_mode_probs: tuple[float, ...] | None = None,
 ) -> EnvCfg:
     """The tracking task. ``motions``: clip files/folders (default: the manifest's ``split``).
@@ -59,6 +60,9 @@ def make_track_cfg(
     ``bin_uniform_ratio``: the share of episodes that start in a uniformly drawn bin; the rest
     start in proportion to the bins' failure rates, so a few bins that always fail can take
     most of the rest.
+    ``bin_group_shares``: fixed shares of the episode starts for some clip folders, e.g.
+    ``{"omomo": 0.05}`` for the one box pick-up among 4,000 bins of procedural clips (each
+    share is drawn over the folder's own bins as above; the rest over all the bins).
     ``force_mode_probs``: the probabilities of the spring-force modes none / left / right /
     both / partial per episode (None: ``ForceCfg``'s, 0.1 / 0.2 / 0.2 / 0.25 / 0.25).
     """
@@ -125,7 +129,8 @@ def make_track_cfg(
                                                   skip_categories=tuple(skip_categories),
                                                   mirrored=mirrored_clips,
                                                   failure_terms=None if bin_failures is None else tuple(bin_failures),
-                                                  uniform_ratio=bin_uniform_ratio)}
+                                                  uniform_ratio=bin_uniform_ratio,
+                                                  group_shares=bin_group_shares)}
     if randomize:
         components["randomization"] = make_randomization(RandomizationCfg())
     force_cfg = ForceCfg() if force_mode_probs is None else ForceCfg(mode_probs=tuple(map(float, force_mode_probs)))
