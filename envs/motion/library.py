@@ -107,10 +107,11 @@ class MotionLibrary:
         self.uniform_ratio = uniform_ratio
         self.failure_ema = failure_ema
         self.bin_failure_rate = np.zeros(len(self.bin_clip))
+        """Moving average of the failure rate of episodes started in each bin."""
         self._bin_group = np.array([self._group_names.index(g) for g in self.groups])[self.bin_clip]
         self._bins_per_group = np.bincount(self._bin_group, minlength=len(self._group_names))
         self.group_shares = group_share_indices(group_shares, self._group_names)
-        """Moving average of the failure rate of episodes started in each bin."""
+        """Fixed shares of the episode starts by group index."""
 
     @classmethod
     def from_paths(cls, paths: list[Path], mirrored: bool = False, **kwargs) -> MotionLibrary:
