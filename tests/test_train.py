@@ -46,6 +46,16 @@ def test_train_then_resume(tmp_path):
     assert not list(run.glob(".*.tmp"))  # atomic writes leave no temporaries
     done = _train(run, 4)
     assert "nothing to do" in done.stdout
+    # the average of its saves is a checkpoint that training resumes from
+    from ceer_rl.average import write_average
+
+    avg = write_average(run, 1, 3, 1, tmp_path / "avg")
+    weights = [torch.load(run / f"model_{it}.pt", weights_only=False)["actor_state_dict"]["mlp.0.weight"]
+               for it in (1, 2, 3)]
+    torch.testing.assert_close(torch.load(avg, weights_only=False)["actor_state_dict"]["mlp.0.weight"],
+                               sum(weights) / 3)
+    from_avg = _train(tmp_path / "from_avg", 5, f"resume_from={avg}")
+    assert from_avg.returncode == 0 and "(4 iterations done)" in from_avg.stdout, from_avg.stderr[-2000:]
     # a fresh folder continues from a checkpoint file
     other = tmp_path / "other"
     cont = _train(other, 5, f"resume_from={run / 'model_3.pt'}", "resume_from_std_scale=0.5")
