@@ -13,12 +13,13 @@ its middle (BENCHMARKS.md, tenth session).
 from __future__ import annotations
 
 import argparse
-import os
-import shutil
 import sys
 from pathlib import Path
 
 import torch
+
+from ceer_rl.rsl_adapter import atomic_torch_save
+from ceer_rl.ship import copy_atomic
 
 AVERAGED_NETWORKS = ("actor_state_dict", "critic_state_dict")
 
@@ -64,12 +65,8 @@ def write_average(run: Path, first: int, last: int, every: int, out: Path) -> Pa
     ckpt = average_checkpoints(paths)
     out.mkdir(parents=True, exist_ok=True)
     dst = out / f"model_{last}.pt"
-    tmp = dst.with_name(f".{dst.name}.tmp")
-    torch.save(ckpt, tmp)
-    os.replace(tmp, dst)
-    tmp = out / ".config.yaml.tmp"
-    shutil.copyfile(config, tmp)
-    os.replace(tmp, out / "config.yaml")
+    atomic_torch_save(ckpt, dst)
+    copy_atomic(config, out / "config.yaml")
     return dst
 
 

@@ -15,7 +15,7 @@ import numpy as np
 import torch
 from omegaconf import OmegaConf
 
-from ceer_envs.motion.library import DEFAULT_UNIFORM_RATIO, group_share_indices, start_probabilities
+from ceer_envs.motion.library import DEFAULT_UNIFORM_RATIO, bin_group_index, group_share_indices, start_probabilities
 
 ALWAYS_FAILING = 0.9  # a bin whose failure rate is at least this "always fails"
 
@@ -42,8 +42,7 @@ def bins_report(checkpoint: Path, config: Path, top: int = 10) -> dict:
     if shares and len(lib.get("clip_groups", ())) != len(names):
         raise ValueError(f"{checkpoint}: {config} sets env.task_kwargs.bin_group_shares but env_state has no "
                          "clip_groups for its clips (a checkpoint written since they are kept is needed)")
-    group_names = list(dict.fromkeys(lib.get("clip_groups", ())))
-    bin_group = np.array([group_names.index(g) for g in lib["clip_groups"]], int)[clip_of_bin] if shares else None
+    group_names, bin_group = bin_group_index(lib["clip_groups"], clip_of_bin) if shares else ([], None)
     p = start_probabilities(rate, ratio, bin_group, group_share_indices(
         shares, group_names, field=f"{config}: env.task_kwargs.bin_group_shares"))
     share = np.bincount(clip_of_bin, weights=p, minlength=len(names))

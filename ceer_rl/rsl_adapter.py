@@ -102,7 +102,8 @@ def _torch_mirrors(env: CeerVectorEnv):
     return _MIRRORS[env]
 
 
-def _atomic_torch_save(obj: Any, path: Path) -> None:
+def atomic_torch_save(obj: Any, path: Path) -> None:
+    """``torch.save`` to a temporary beside ``path``, synced, then renamed over it."""
     tmp = path.with_name(f".{path.name}.tmp")
     torch.save(obj, tmp)
     with open(tmp, "rb") as f:
@@ -119,7 +120,7 @@ class CeerRunner(OnPolicyRunner):
         saved["iter"] = self.current_learning_iteration
         saved["infos"] = infos
         saved["env_state"] = self.env.env.state_dict()
-        _atomic_torch_save(saved, Path(path))
+        atomic_torch_save(saved, Path(path))
         self.logger.save_model(path, self.current_learning_iteration)
 
     def close_logs(self) -> None:

@@ -37,7 +37,8 @@ def read_scalars(run: Path) -> dict[str, list[tuple[int, float]]]:
     return {t: [(e.step, e.value) for e in acc.Scalars(t)] for t in CURVE_TAGS if t in tags}
 
 
-def _copy_atomic(src: Path, dst: Path) -> None:
+def copy_atomic(src: Path, dst: Path) -> None:
+    """Copy ``src`` to a temporary beside ``dst``, then rename it over ``dst``."""
     tmp = dst.with_name(f".{dst.name}.tmp")
     shutil.copyfile(src, tmp)
     os.replace(tmp, dst)
@@ -198,8 +199,8 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
                   f"seed {r['seed']})", "", markdown_table(r)]
     # the files are written only once the card is made, so a bad results.json changes none of them
     out.mkdir(parents=True, exist_ok=True)
-    _copy_atomic(ckpt, out / "model.pt")
-    _copy_atomic(run / "config.yaml", out / "config.yaml")
+    copy_atomic(ckpt, out / "model.pt")
+    copy_atomic(run / "config.yaml", out / "config.yaml")
     _write_text_atomic(out / "card.json", json.dumps(card, indent=1))
     _write_text_atomic(out / "CARD.md", "\n".join(lines) + "\n")
     return card

@@ -44,6 +44,12 @@ def bin_probabilities(failure_rate: np.ndarray, uniform_ratio: float) -> np.ndar
     return (1.0 - uniform_ratio) * weighted + uniform_ratio / nb
 
 
+def bin_group_index(clip_groups: list[str], bin_clip: np.ndarray) -> tuple[list[str], np.ndarray]:
+    """The distinct groups in order of first appearance, and each bin's index into them."""
+    names = list(dict.fromkeys(clip_groups))
+    return names, np.array([names.index(g) for g in clip_groups], dtype=int)[bin_clip]
+
+
 def start_probabilities(failure_rate: np.ndarray, uniform_ratio: float, bin_group: np.ndarray,
                         group_shares: dict[int, float]) -> np.ndarray:
     """Probability that an episode starts in each bin when the clip groups of ``group_shares``
@@ -94,7 +100,6 @@ class MotionLibrary:
         self.groups = list(groups) if groups is not None else [""] * len(clips)
         if len(self.groups) != len(clips):
             raise ValueError(f"groups: {len(self.groups)} labels for {len(clips)} clips")
-        self._group_names = list(dict.fromkeys(self.groups))
         self.lengths = np.array([c.num_frames for c in clips])
         self.starts = np.concatenate(([0], np.cumsum(self.lengths)[:-1]))
         self.durations_s = (self.lengths - 1) / self.fps
@@ -108,7 +113,7 @@ class MotionLibrary:
         self.failure_ema = failure_ema
         self.bin_failure_rate = np.zeros(len(self.bin_clip))
         """Moving average of the failure rate of episodes started in each bin."""
-        self._bin_group = np.array([self._group_names.index(g) for g in self.groups])[self.bin_clip]
+        self._group_names, self._bin_group = bin_group_index(self.groups, self.bin_clip)
         self._bins_per_group = np.bincount(self._bin_group, minlength=len(self._group_names))
         self.group_shares = group_share_indices(group_shares, self._group_names)
         """Fixed shares of the episode starts by group index."""
