@@ -7,6 +7,8 @@ machine, the learning curve from the TensorBoard log (with ``--parent RUN``: als
 of the runs it continues; with ``--parent-card CARD.json``: the card of the shipped checkpoint
 it was resumed from, when those runs are not on this machine), evaluation results
 (``--eval results.json ...``), and the commands that reproduce and continue it.
+``--checkpoint`` may name an average of the run's saves (``python -m ceer_rl.average``): the
+card then lists the saves averaged and ends its commands with the average's.
 """
 
 from __future__ import annotations
@@ -103,6 +105,22 @@ def reproduce_commands(runs: list[Path], starts: list[int], iterations: int,
     return out
 
 
+def average_command(run: Path, ckpt: Path, state: dict) -> str | None:
+    """The ``python -m ceer_rl.average`` command that remakes ``ckpt`` from ``run``'s saves when
+    it is an average (its ``averaged_from``: evenly spaced iterations, the last one its own);
+    None for a plain save."""
+    its = state.get("averaged_from")
+    if its is None:
+        return None
+    steps = {b - a for a, b in zip(its, its[1:], strict=False)}
+    if not its or len(steps) > 1 or (steps and min(steps) <= 0) or its[-1] != int(state["iter"]):
+        raise ValueError(f"{ckpt}: averaged_from {its} is not an evenly spaced range ending at its iteration "
+                         f"{state['iter']} (a file written by `python -m ceer_rl.average` has one)")
+    every = steps.pop() if steps else 50
+    return (f"python -m ceer_rl.average --run {run} --first {its[0]} --last {its[-1]} --every {every} "
+            f"--out {ckpt.parent}")
+
+
 CURVE_ROW_FIELDS = ("iteration", "wall_s", "env_steps", "mean_episode_length", "mean_reward")
 CARD_FIELDS = {"checkpoint": str, "iterations": int, "train_wall_s": (int, float), "curve": list, "reproduce": list}
 
@@ -168,20 +186,26 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
               "mean_episode_length": round(length[it], 2), "mean_reward": round(reward.get(it, float("nan")), 3)}
              for it in sorted(i for i in length if i < iterations) if it % every == 0 or it == iterations - 1]
     curve = [row for row in prior["curve"] if row["iteration"] < starts[0]] + curve
+    averaging = average_command(run, ckpt, state)
     results = [json.loads(Path(e).read_text()) for e in evals]
     card = {
         "checkpoint": str(ckpt), "iterations": iterations, "env_steps": iterations * steps_per_it,
         "train_wall_s": round(total, 1), "stage": cfg.stage.name, "task": cfg.stage.task,
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()} (no GPU)",
         "shipped": dt.date.today().isoformat(), "curve": curve, "eval": results,
-        "reproduce": [*prior["reproduce"], *reproduce_commands(lineage, starts, iterations, prior["checkpoint"])],
+        "reproduce": [*prior["reproduce"], *reproduce_commands(lineage, starts, iterations, prior["checkpoint"]),
+                      *([averaging] if averaging else [])],
         "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
     }
+    if averaging:
+        card["averaged_from"] = [int(i) for i in state["averaged_from"]]
+    averaged = (f" (the mean of {len(card['averaged_from'])} saves, {card['averaged_from'][0]}-"
+                f"{card['averaged_from'][-1]})") if averaging else ""
     lines = [
         f"# {cfg.stage.name} checkpoint ({cfg.stage.task})", "",
         f"- iterations: {iterations} ({card['env_steps']:,} env steps, {steps_per_it:,} per iteration)",
         f"- training wall time (collection + learning): {total / 3600:.2f} h",
-        f"- machine: {card['machine']}", f"- shipped: {card['shipped']} from `{ckpt}`",
+        f"- machine: {card['machine']}", f"- shipped: {card['shipped']} from `{ckpt}`{averaged}",
         "- config: `config.yaml` beside this card (the run's resolved Hydra config)",
         "- reproduce, in order:", *[f"  {k + 1}. `{c}`" for k, c in enumerate(card["reproduce"])],
         f"- continue training: `{card['continue']}`", "",
@@ -214,7 +238,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--eval", type=Path, nargs="*", default=[], help="results.json files of ceer-eval")
     parser.add_argument("--every", type=int, default=50, help="learning-curve rows every N iterations")
     parser.add_argument("--notes", type=Path, help="markdown put into CARD.md (history, status)")
-    parser.add_argument("--checkpoint", type=Path, help="a model_<it>.pt of the run (default: the latest)")
+    parser.add_argument("--checkpoint", type=Path,
+                        help="a model_<it>.pt of the run, or an average of its saves (default: the latest save)")
     parser.add_argument("--parent", type=Path, action="append", default=[],
                         help="a run this one continues (resume_from); repeat, oldest first")
     parser.add_argument("--parent-card", type=Path,

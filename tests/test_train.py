@@ -93,6 +93,22 @@ def test_train_then_resume(tmp_path):
     assert f"resume_from={run / 'model_3.pt'}" in second and second.count("resume_from=") == 1
     expected = wall(read_scalars(run), range(4)) + wall(read_scalars(other), [4, 5])
     assert card["train_wall_s"] == pytest.approx(expected, abs=0.1)
+    # a shipped average names its saves, and its last command remakes it from the run's saves
+    averaged = ship(run, tmp_path / "avg_card", [], every=1, checkpoint=avg)
+    assert averaged["averaged_from"] == [1, 2, 3] and averaged["iterations"] == 4
+    remake = averaged["reproduce"][-1]
+    assert remake == f"python -m ceer_rl.average --run {run} --first 1 --last 3 --every 1 --out {avg.parent}"
+    assert "(the mean of 3 saves, 1-3)" in (tmp_path / "avg_card" / "CARD.md").read_text()
+    from ceer_rl.average import main as average_main
+
+    assert average_main([*remake.split()[3:-1], str(tmp_path / "remade")]) == 0
+    remade = torch.load(tmp_path / "remade" / "model_3.pt", weights_only=False)
+    torch.testing.assert_close(remade["actor_state_dict"], torch.load(avg, weights_only=False)["actor_state_dict"])
+    ragged = torch.load(avg, weights_only=False)
+    ragged["averaged_from"] = [0, 2, 3]
+    torch.save(ragged, tmp_path / "ragged.pt")
+    with pytest.raises(ValueError, match=r"ragged.pt: averaged_from \[0, 2, 3\] is not an evenly spaced range"):
+        ship(run, tmp_path / "wrong", [], checkpoint=tmp_path / "ragged.pt")
     bad = tmp_path / "bad.json"
     bad.write_text("{}")  # not a ceer-eval result: shipping fails and writes nothing
     with pytest.raises(KeyError):
