@@ -197,10 +197,10 @@ def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path |
                       *([averaging] if averaging else [])],
         "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
     }
+    averaged = ""
     if averaging:
-        card["averaged_from"] = [int(i) for i in state["averaged_from"]]
-    averaged = (f" (the mean of {len(card['averaged_from'])} saves, {card['averaged_from'][0]}-"
-                f"{card['averaged_from'][-1]})") if averaging else ""
+        card["averaged_from"] = its = [int(i) for i in state["averaged_from"]]
+        averaged = f" (the mean of {len(its)} saves, {its[0]}-{its[-1]})"
     lines = [
         f"# {cfg.stage.name} checkpoint ({cfg.stage.task})", "",
         f"- iterations: {iterations} ({card['env_steps']:,} env steps, {steps_per_it:,} per iteration)",
