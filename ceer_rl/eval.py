@@ -19,8 +19,9 @@ terminations ``anchor_height``, ``anchor_orientation``) or the simulation went u
 the hand and foot deviation terminations of training are off, so a stray hand is measured
 (``ee_lost_rate``: episodes with a hand > 0.4 m from its target) rather than ending the
 episode. Each episode's end reason is counted in ``ends``. Pushes ``default``: the spring
-forces (their default modes, whatever ``force_mode_probs`` a run trained with) and the pelvis
-kicks; ``springs`` or ``kicks``: only one of them; ``off``: neither. Evaluation has no
+forces and the pelvis kicks of the task's defaults, whatever ``force_mode_probs``,
+``force_cfg`` or ``push_speed_m_s`` a run trained with; ``springs`` or ``kicks``: only one of
+them; ``off``: neither. Evaluation has no
 observation noise and no domain randomisation. Each fall is listed in ``falls`` with what
 pushed the robot in the 1.5 s before it (peak spring force per point, the last kick), and
 ``fall_causes`` counts them by cause.
@@ -45,6 +46,7 @@ from ceer_envs.mdp import state
 from ceer_envs.mdp.events import PUSH_EVENT
 from ceer_envs.mdp.motion_reference import default_manifest
 from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
+from ceer_envs.tasks.track import DEFAULT_PUSH_INTERVAL_S, DEFAULT_PUSH_SPEED_M_S
 from ceer_rl.config import make_env, runner_cfg
 from ceer_rl.metrics import FALL_WINDOW_S, SPRING_CAUSE_N, EpisodeTrace, summarize, wilson_interval
 from ceer_rl.rsl_adapter import RslVecEnv, latest_checkpoint, load_policy
@@ -99,7 +101,9 @@ def evaluation_config(cfg, motions: list[Path], pushes: str = "default", source:
     tk.randomize = False
     tk.forces = pushes in ("default", "springs")
     tk.force_mode_probs = None  # the default force modes, whatever the policy trained with
-    tk.push_speed_m_s = tk.push_speed_m_s if pushes in ("default", "kicks") else 0.0
+    tk.force_cfg = None  # the default springs too
+    tk.push_speed_m_s = DEFAULT_PUSH_SPEED_M_S if pushes in ("default", "kicks") else 0.0
+    tk.push_interval_s = list(DEFAULT_PUSH_INTERVAL_S)
     tk.episode_length_s = 1e6  # the clip's end ends an episode
     tk.terminate_on_tracking_error = False  # only falls (and the clip's end) end an episode
     tk.bin_failures = None  # the playlist plays clips in turn: no adaptive bins

@@ -18,4 +18,5 @@ task_kwargs:
   bin_uniform_ratio: 0.1  # share of episodes started in a uniformly drawn bin (the rest follow the bins' failure rates)
   bin_group_shares: null  # fixed shares of the episode starts for clip folders, e.g. {omomo: 0.05}
   force_mode_probs: null  # spring-force modes none/left/right/both/partial per episode (null: 0.1, 0.2, 0.2, 0.25, 0.25)
+  force_cfg: null   # other ForceCfg fields for training, e.g. {cap_n: [25, 35]} (evaluation uses the defaults)
   bin_failures: null  # terminations that count as failures for the adaptive bins (null: all), e.g. [anchor_height, anchor_orientation]

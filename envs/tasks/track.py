@@ -21,6 +21,11 @@ from ceer_envs.tasks.common import proprio_group
 from ceer_envs.terms import ObsTerm, Term, TerminationTerm
 from ceer_robots.g1 import CollisionSet, G1Options
 
+DEFAULT_PUSH_SPEED_M_S = 0.5
+"""The default root kick: a horizontal velocity change of up to this (m/s)..."""
+DEFAULT_PUSH_INTERVAL_S = (4.0, 8.0)
+"""...every so many seconds, drawn uniformly (s). Evaluation's default pushes use both."""
+
 
 def make_track_cfg(
     motions: list[str] | None = None,
@@ -31,8 +36,8 @@ def make_track_cfg(
     mirrored_clips: bool = False,
     forces: bool = True,
     randomize: bool = True,
-    push_speed_m_s: float = 0.5,
-    push_interval_s: tuple[float, float] = (4.0, 8.0),
+    push_speed_m_s: float = DEFAULT_PUSH_SPEED_M_S,
+    push_interval_s: tuple[float, float] = DEFAULT_PUSH_INTERVAL_S,
     joint_pos_history: int = 3,
     action_history: int = 2,
     episode_length_s: float = 10.0,
@@ -41,6 +46,7 @@ def make_track_cfg(
     bin_uniform_ratio: float = DEFAULT_UNIFORM_RATIO,
     bin_group_shares: dict[str, float] | None = None,
     force_mode_probs: tuple[float, ...] | None = None,
+    force_cfg: dict | None = None,
 ) -> EnvCfg:
     """The tracking task. ``motions``: clip files/folders (default: the manifest's ``split``).
     ``extra_motions``: clip files/folders added to those (e.g. ``ceer-motions generate
@@ -65,6 +71,9 @@ def make_track_cfg(
     share is drawn over the folder's own bins as above; the rest over all the bins).
     ``force_mode_probs``: the probabilities of the spring-force modes none / left / right /
     both / partial per episode (None: ``ForceCfg``'s, 0.1 / 0.2 / 0.2 / 0.25 / 0.25).
+    ``force_cfg``: other fields of :class:`~ceer_envs.mdp.forces.ForceCfg` that differ from
+    its defaults, e.g. ``{"cap_n": (25.0, 35.0)}`` for harder springs in training (evaluation
+    always uses the defaults).
     """
     proprio = proprio_group(joint_pos_history, action_history)
     ref_joints = {
@@ -133,8 +142,7 @@ def make_track_cfg(
                                                   group_shares=bin_group_shares)}
     if randomize:
         components["randomization"] = make_randomization(RandomizationCfg())
-    force_cfg = ForceCfg() if force_mode_probs is None else ForceCfg(mode_probs=tuple(map(float, force_mode_probs)))
-    components["forces"] = make_spring_forces(force_cfg, enabled=forces)
+    components["forces"] = make_spring_forces(force_config(force_mode_probs, force_cfg), enabled=forces)
     evts = {}
     if push_speed_m_s > 0:
         evts[events.PUSH_EVENT] = IntervalEvent(events.push_root, push_interval_s, {"max_speed_xy": push_speed_m_s})
@@ -151,3 +159,42 @@ def make_track_cfg(
         episode_length_s=episode_length_s,
         obs_noise=randomize,
     )
+
+
+def force_config(mode_probs: tuple[float, ...] | None = None, fields: dict | None = None) -> ForceCfg:
+    """ForceCfg with ``mode_probs`` (None: the default) and the other ``fields`` replaced.
+
+    Unknown field names, ``mode_probs`` among ``fields``, and values of the wrong shape are
+    errors that name the field (``env.task_kwargs.force_cfg``)."""
+    defaults = ForceCfg()
+    kwargs: dict = {}
+    for name, value in (fields or {}).items():
+        if name == "mode_probs":
+            raise ValueError("env.task_kwargs.force_cfg.mode_probs: set env.task_kwargs.force_mode_probs instead")
+        if name not in ForceCfg.__dataclass_fields__:
+            raise ValueError(f"env.task_kwargs.force_cfg.{name}: not a field of ForceCfg; expected some of "
+                             f"{sorted(set(ForceCfg.__dataclass_fields__) - {'mode_probs'})}")
+        default = getattr(defaults, name)
+        if isinstance(default, tuple):
+            try:
+                value = tuple(float(v) for v in value)
+            except TypeError:
+                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {value!r}; "
+                                 f"expected {len(default)} numbers") from None
+            if len(value) != len(default):
+                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {list(value)}; expected {len(default)} numbers")
+            if len(value) == 2 and not 0.0 <= value[0] <= value[1]:  # the pairs are ranges drawn from
+                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {list(value)}; expected a range "
+                                 "[low, high] with 0 <= low <= high")
+            if len(value) != 2 and min(value) <= 0:
+                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {list(value)}; expected positive numbers")
+        else:
+            if isinstance(value, (list, tuple, dict)):
+                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {value!r}; expected a number")
+            value = float(value)
+            if value <= 0:
+                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {value}; expected a positive number")
+        kwargs[name] = value
+    if mode_probs is not None:
+        kwargs["mode_probs"] = tuple(map(float, mode_probs))
+    return ForceCfg(**kwargs)
