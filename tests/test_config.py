@@ -128,6 +128,8 @@ def test_force_cfg_reaches_the_forces_and_evaluation_drops_it():
                        ("{cap_n:[35,25]}", r"force_cfg.cap_n: \[35.0, 25.0\]; expected a range"),
                        ("{cap_n:[25,30,35]}", r"force_cfg.cap_n: .*expected 2 numbers"),
                        ("{ramp_s:-1}", r"force_cfg.ramp_s: -1.0; expected a positive number"),
+                       ("{ramp_s:[1,2]}", r"force_cfg.ramp_s: .*expected a number"),
+                       ("{cap_n:soft}", r"force_cfg.cap_n: 'soft'; expected 2 numbers"),
                        ("{mode_probs:[1,0,0,0,0]}", r"set env.task_kwargs.force_mode_probs instead")):
         with pytest.raises(ValueError, match=match):
             make_env(_compose([*common, f"env.task_kwargs.force_cfg={bad}"]))

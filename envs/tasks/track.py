@@ -178,7 +178,7 @@ def force_config(mode_probs: tuple[float, ...] | None = None, fields: dict | Non
         if isinstance(default, tuple):
             try:
                 value = tuple(float(v) for v in value)
-            except TypeError:
+            except (TypeError, ValueError):
                 raise ValueError(f"env.task_kwargs.force_cfg.{name}: {value!r}; "
                                  f"expected {len(default)} numbers") from None
             if len(value) != len(default):
@@ -189,9 +189,10 @@ def force_config(mode_probs: tuple[float, ...] | None = None, fields: dict | Non
             if len(value) != 2 and min(value) <= 0:
                 raise ValueError(f"env.task_kwargs.force_cfg.{name}: {list(value)}; expected positive numbers")
         else:
-            if isinstance(value, (list, tuple, dict)):
-                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {value!r}; expected a number")
-            value = float(value)
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {value!r}; expected a number") from None
             if value <= 0:
                 raise ValueError(f"env.task_kwargs.force_cfg.{name}: {value}; expected a positive number")
         kwargs[name] = value
