@@ -22,12 +22,14 @@ env:
     episode_length_s: 10.0
     terminate_on_tracking_error: true
     bin_uniform_ratio: 0.1
+    bin_group_shares: null
     force_mode_probs:
     - 0.05
     - 0.15
     - 0.15
     - 0.15
     - 0.5
+    force_cfg: null
     bin_failures:
     - anchor_height
     - anchor_orientation
@@ -49,7 +51,7 @@ reward:
   undesired_contacts: -0.1
   alive: 0.5
   termination: -20.0
-  fall: 0.0
+  fall: -500
 algo:
   num_steps_per_env: 24
   save_interval: 50
@@ -98,11 +100,11 @@ algo:
     schedule: fixed
     desired_kl: 0.01
 seed: 0
-max_iterations: 16000
-run_name: more_plain
+max_iterations: 20000
+run_name: fallpen
 resume: true
-run_dir: runs/teacher/more_plain
-resume_from: runs/teacher/stoop_prior/model_12800.pt
+run_dir: runs/teacher/fallpen
+resume_from: checkpoints/teacher/model.pt
 resume_from_std_scale: 1.0
 torch_threads: 1
 symmetry: false
