@@ -53,6 +53,19 @@ class ForceCfg:
         if p.shape != (len(MODES),) or (p < 0).any() or not np.isclose(p.sum(), 1.0):
             raise ValueError(f"force_mode_probs {list(self.mode_probs)}: expected {len(MODES)} non-negative "
                              f"probabilities of {'/'.join(MODES)} that sum to 1")
+        for name in RANGE_FIELDS:
+            lo, hi = getattr(self, name)
+            if not 0.0 <= lo <= hi:
+                raise ValueError(f"force_cfg.{name}: {[lo, hi]}; expected a range [low, high] with 0 <= low <= high")
+        for name in ("threshold_dist_m", "ramp_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"force_cfg.{name}: {getattr(self, name)}; expected a positive number")
+        if min(self.impedance_kp_n_m) <= 0:
+            raise ValueError(f"force_cfg.impedance_kp_n_m: {list(self.impedance_kp_n_m)}; expected positive numbers")
+
+
+RANGE_FIELDS = ("threshold_n", "cap_n", "drift_speed_m_s", "on_s", "off_s")
+"""ForceCfg fields that are ranges [low, high] drawn from uniformly."""
 
 
 def clip_norm(v: np.ndarray, cap: np.ndarray) -> np.ndarray:

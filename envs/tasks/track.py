@@ -164,38 +164,29 @@ def make_track_cfg(
 def force_config(mode_probs: tuple[float, ...] | None = None, fields: dict | None = None) -> ForceCfg:
     """ForceCfg with ``mode_probs`` (None: the default) and the other ``fields`` replaced.
 
-    Unknown field names, ``mode_probs`` among ``fields``, and values of the wrong shape are
-    errors that name the field (``env.task_kwargs.force_cfg``)."""
+    Unknown field names, ``mode_probs`` among ``fields`` and values of the wrong shape are
+    errors that name the field (``env.task_kwargs.force_cfg``); ForceCfg checks the values."""
     defaults = ForceCfg()
     kwargs: dict = {}
     for name, value in (fields or {}).items():
+        where = f"env.task_kwargs.force_cfg.{name}"
         if name == "mode_probs":
-            raise ValueError("env.task_kwargs.force_cfg.mode_probs: set env.task_kwargs.force_mode_probs instead")
+            raise ValueError(f"{where}: set env.task_kwargs.force_mode_probs instead")
         if name not in ForceCfg.__dataclass_fields__:
-            raise ValueError(f"env.task_kwargs.force_cfg.{name}: not a field of ForceCfg; expected some of "
+            raise ValueError(f"{where}: not a field of ForceCfg; expected some of "
                              f"{sorted(set(ForceCfg.__dataclass_fields__) - {'mode_probs'})}")
         default = getattr(defaults, name)
-        if isinstance(default, tuple):
-            try:
-                value = tuple(float(v) for v in value)
-            except (TypeError, ValueError):
-                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {value!r}; "
-                                 f"expected {len(default)} numbers") from None
-            if len(value) != len(default):
-                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {list(value)}; expected {len(default)} numbers")
-            if len(value) == 2 and not 0.0 <= value[0] <= value[1]:  # the pairs are ranges drawn from
-                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {list(value)}; expected a range "
-                                 "[low, high] with 0 <= low <= high")
-            if len(value) != 2 and min(value) <= 0:
-                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {list(value)}; expected positive numbers")
-        else:
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {value!r}; expected a number") from None
-            if value <= 0:
-                raise ValueError(f"env.task_kwargs.force_cfg.{name}: {value}; expected a positive number")
+        try:
+            value = tuple(float(v) for v in value) if isinstance(default, tuple) else float(value)
+        except (TypeError, ValueError):
+            want = f"{len(default)} numbers" if isinstance(default, tuple) else "a number"
+            raise ValueError(f"{where}: {value!r}; expected {want}") from None
+        if isinstance(default, tuple) and len(value) != len(default):
+            raise ValueError(f"{where}: {list(value)}; expected {len(default)} numbers")
         kwargs[name] = value
     if mode_probs is not None:
         kwargs["mode_probs"] = tuple(map(float, mode_probs))
-    return ForceCfg(**kwargs)
+    try:
+        return ForceCfg(**kwargs)
+    except ValueError as e:
+        raise ValueError(f"env.task_kwargs.{e}") from None
