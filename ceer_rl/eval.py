@@ -24,7 +24,8 @@ forces and the pelvis kicks of the task's defaults, whatever ``force_mode_probs`
 them; ``off``: neither. Evaluation has no
 observation noise and no domain randomisation. Each fall is listed in ``falls`` with what
 pushed the robot in the 1.5 s before it (peak spring force per point, the last kick), and
-``fall_causes`` counts them by cause.
+``fall_causes`` counts them by cause; ``falls_pelvis`` counts them by whether the pelvis sank
+below the reference's height or stayed above a reference that went down.
 Prints a markdown table; writes ``DIR/results.json`` atomically.
 """
 
@@ -140,6 +141,7 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
         finished = env.terminated | env.truncated
         reason = end_reasons(env)
         failed = reason != "clip_end"
+        pelvis_off_m = state.root_pos_w(env)[:, 2] - motion.body_pos_target_w[:, 0, 2]
         for w in range(n):
             e = live[w]
             if e < 0:
@@ -159,6 +161,7 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
             rel = math_np.quat_mul(math_np.quat_conj(env.sim.xquat[w, wrist]), motion.body_quat_target_w[w, wrist - 1])
             tr.ee_rot_err_rad.append(np.linalg.norm(math_np.quat_to_rotvec(rel), axis=-1))
             tr.joint_err_rad.append(state.joint_pos(env)[w] - motion.frame.joint_pos[w])
+            tr.pelvis_height_off_m.append(float(pelvis_off_m[w]))
         if (motion.episode_ids < 0).all() and done_episodes < episodes:
             break  # cannot happen: every live episode ends by its clip's end
     wall = time.perf_counter() - t0
@@ -205,6 +208,10 @@ def markdown_table(result: dict) -> str:
     if causes and any(causes.values()):
         lines.append(f"falls by what pushed in the {FALL_WINDOW_S:g} s before (spring >= {SPRING_CAUSE_N:g} N): "
                      + ", ".join(f"{c} {k}" for c, k in causes.items()))
+    pelvis = result.get("falls_pelvis")  # absent in results.json files written before it was reported
+    if pelvis and any(pelvis.values()):
+        lines.append(f"falls by the pelvis against the reference's height just before: sank below it "
+                     f"{pelvis['below_reference']}, stayed above it {pelvis['above_reference']}")
     return "\n".join(lines)
 
 

@@ -15,6 +15,8 @@ fall rate at 95% (with 45 episodes, 4 falls give 0.035-0.21: checkpoints this cl
 hundreds of episodes to rank). ``fall_causes``: the falls counted by what pushed the robot in
 the ``FALL_WINDOW_S`` before it (:func:`fall_context`): a spring force of at least
 ``SPRING_CAUSE_N`` (horizontal) at some push point, a pelvis kick, both, or neither.
+``falls_pelvis``: the falls counted by where the pelvis was against the reference's height just
+before (``below_reference``: it sank; ``above_reference``: it did not follow the reference down).
 """
 
 from __future__ import annotations
@@ -54,6 +56,7 @@ class EpisodeTrace:
     joint_err_rad: list = field(default_factory=list)  # per frame: (29,)
     force_xy_n: list = field(default_factory=list)  # per frame: (3,) horizontal spring force per push point (N)
     kick_frames: list = field(default_factory=list)  # frame indices at which the pelvis was kicked
+    pelvis_height_off_m: list = field(default_factory=list)  # per frame: pelvis height minus the reference's (m)
     fell: bool = False
     end: str = "clip_end"  # what ended the episode: clip_end or the failure termination's name
 
@@ -70,7 +73,9 @@ def fall_context(trace: EpisodeTrace) -> dict:
     """What pushed the robot in the ``FALL_WINDOW_S`` before the end of ``trace`` (a fall):
     ``time_s`` (as in ``fall_times_s``), ``peak_spring_n`` (the largest horizontal spring force
     per push point in the window), ``since_kick_s`` (the last kick in the window, s before the
-    fall; None without one) and ``cause`` (one of FALL_CAUSES)."""
+    fall; None without one), ``cause`` (one of FALL_CAUSES) and ``pelvis_height_off_m`` (the pelvis
+    height minus the reference's at the last frame before the fall; negative: it sank below the
+    reference, positive: it stayed above a reference that went down; None when not traced)."""
     n = len(trace.ee_pos_err_m)
     lo = max(0, n - int(round(FALL_WINDOW_S / trace.dt)))
     window = np.asarray(trace.force_xy_n[lo:n], dtype=float).reshape(-1, len(POINT_NAMES))
@@ -80,9 +85,11 @@ def fall_context(trace: EpisodeTrace) -> dict:
     spring = bool(peak.max() >= SPRING_CAUSE_N)
     cause = {(True, True): "spring+kick", (True, False): "spring", (False, True): "kick",
              (False, False): "neither"}[(spring, since_kick is not None)]
+    off = round(float(trace.pelvis_height_off_m[-1]), 3) if trace.pelvis_height_off_m else None
     return {"time_s": round(n * trace.dt, 2), "peak_spring_n": dict(zip(POINT_NAMES, np.round(peak, 1).tolist(),
                                                                           strict=True)),
-            "since_kick_s": since_kick, "cause": cause}
+            "since_kick_s": since_kick, "cause": cause,
+            "pelvis_height_off_m": off}
 
 
 def summarize(traces: list[EpisodeTrace]) -> dict:
@@ -111,4 +118,8 @@ def summarize(traces: list[EpisodeTrace]) -> dict:
         "falls_per_min": float(sum(t.fell for t in traces) / (sum(len(t.ee_pos_err_m) * t.dt for t in traces) / 60.0)),
         "fall_causes": {c: sum(f["cause"] == c for f in falls) for c in FALL_CAUSES},
         "falls": falls,
+        "falls_pelvis": {"below_reference": sum(f["pelvis_height_off_m"] is not None and f["pelvis_height_off_m"] < 0
+                                                for f in falls),
+                         "above_reference": sum(f["pelvis_height_off_m"] is not None and f["pelvis_height_off_m"] >= 0
+                                                for f in falls)},
     }

@@ -62,7 +62,7 @@ def test_fall_context_names_what_pushed_in_the_last_1_5_s():
     # the window is the last 75 frames (25-99): the spring's 12 N and the kick at frame 95 are in it
     c = fall_context(_fallen_trace(12.0, kick_frame=95))
     assert c == {"time_s": 2.0, "peak_spring_n": {"left_hand": 0.0, "right_hand": 12.0, "torso": 0.0},
-                 "since_kick_s": 0.1, "cause": "spring+kick"}
+                 "since_kick_s": 0.1, "cause": "spring+kick", "pelvis_height_off_m": None}
     assert fall_context(_fallen_trace(12.0, kick_frame=10))["cause"] == "spring"  # kick 1.8 s before: outside
     c = fall_context(_fallen_trace(9.9, kick_frame=10))  # under SPRING_CAUSE_N, no kick in the window
     assert c["cause"] == "neither" and c["since_kick_s"] is None
@@ -70,6 +70,18 @@ def test_fall_context_names_what_pushed_in_the_last_1_5_s():
     r = summarize([_fallen_trace(12.0, 95), _fallen_trace(12.0, 10), _fallen_trace(0.0, 10)])
     assert r["fall_causes"] == {"spring": 1, "kick": 0, "spring+kick": 1, "neither": 1}
     assert [f["cause"] for f in r["falls"]] == ["spring+kick", "spring", "neither"]
+    assert r["falls_pelvis"] == {"below_reference": 0, "above_reference": 0}  # not traced: neither
+
+
+def test_falls_pelvis_tells_a_sinking_pelvis_from_one_that_stayed_up():
+    from ceer_rl.metrics import fall_context
+
+    sank, stayed_up = _fallen_trace(0.0, 10), _fallen_trace(0.0, 10)
+    sank.pelvis_height_off_m = list(np.linspace(0.0, -0.24, 100))  # the last frame before the fall: -0.24 m
+    stayed_up.pelvis_height_off_m = [0.0] * 99 + [0.2449]
+    assert fall_context(sank)["pelvis_height_off_m"] == -0.24
+    assert fall_context(stayed_up)["pelvis_height_off_m"] == 0.245
+    assert summarize([sank, stayed_up, sank])["falls_pelvis"] == {"below_reference": 2, "above_reference": 1}
 
 
 def test_ceer_eval_tracking_end_to_end(tmp_path):
