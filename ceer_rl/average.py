@@ -1,13 +1,15 @@
 """Average the networks of a run's saves (weight averaging over checkpoints).
 
-``python -m ceer_rl.average --run runs/teacher/NAME --first 15000 --last 16000 [--every 50] --out DIR``
+``python -m ceer_rl.average --run runs/teacher/NAME [NAME2 ...] --first 15000 --last 16000 [--every 50] --out DIR``
 writes ``DIR/model_<last>.pt``: the actor's and the critic's floating-point tensors (weights,
-observation normaliser, action std) averaged over the saves ``first, first + every, ..., last``,
-everything else (integer counters, optimizer, adaptive bins, ``iter``) from the last save, and
-``averaged_from`` listing the iterations. The run's ``config.yaml`` is copied beside it, so
-``ceer-eval tracking --policy DIR`` evaluates the average like any run. A fine-tuning run at a
-small fixed learning rate wanders around one solution from save to save; the average sits nearer
-its middle (BENCHMARKS.md, tenth session).
+observation normaliser, action std) averaged over the saves ``first, first + every, ..., last``
+(of every run named, each save weighing the same), everything else (integer counters,
+optimizer, adaptive bins, ``iter``) from the first run's last save, ``averaged_from`` listing
+the iterations and ``averaged_runs`` the run of each. The first run's ``config.yaml`` is copied
+beside it, so ``ceer-eval tracking --policy DIR`` evaluates the average like any run. A
+fine-tuning run at a small fixed learning rate wanders around one solution from save to save;
+the average sits nearer its middle (BENCHMARKS.md, tenth session). Several runs fine-tuned from
+one checkpoint can be averaged too (a "model soup"); their networks must have one layout.
 """
 
 from __future__ import annotations
@@ -53,13 +55,20 @@ def average_checkpoints(paths: list[Path]) -> dict:
         out[net] = {k: torch.stack([ck[net][k] for ck in checkpoints]).mean(0) if v.is_floating_point() else v
                     for k, v in ref.items()}
     out["averaged_from"] = [int(ck.get("iter", -1)) for ck in checkpoints]
+    out["averaged_runs"] = [str(p.parent) for p in paths]
     return out
 
 
-def write_average(run: Path, first: int, last: int, every: int, out: Path) -> Path:
-    """Average ``run``'s saves into ``out/model_<last>.pt`` (written atomically) with its config."""
-    paths = save_paths(run, first, last, every)
-    config = Path(run) / "config.yaml"
+def write_average(runs: Path | list[Path], first: int, last: int, every: int, out: Path) -> Path:
+    """Average the saves of ``runs`` (one run folder or several) into ``out/model_<last>.pt``
+    (written atomically) with the first run's config."""
+    runs = [Path(runs)] if isinstance(runs, (str, Path)) else [Path(r) for r in runs]
+    if not runs:
+        raise ValueError("--run: expected at least one run folder")
+    # the first run's last save supplies everything but the networks: it goes last
+    paths = [p for run in runs[1:] for p in save_paths(run, first, last, every)] + save_paths(runs[0], first, last,
+                                                                                             every)
+    config = runs[0] / "config.yaml"
     if not config.exists():
         raise FileNotFoundError(f"{config}: the run's resolved config is needed beside the average")
     ckpt = average_checkpoints(paths)
@@ -72,7 +81,8 @@ def write_average(run: Path, first: int, last: int, every: int, out: Path) -> Pa
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m ceer_rl.average", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--run", type=Path, required=True, help="run folder with model_<it>.pt and config.yaml")
+    ap.add_argument("--run", type=Path, nargs="+", required=True,
+                    help="run folder(s) with model_<it>.pt; the first one's config.yaml goes beside the average")
     ap.add_argument("--first", type=int, required=True, help="first iteration averaged")
     ap.add_argument("--last", type=int, required=True, help="last iteration averaged")
     ap.add_argument("--every", type=int, default=50, help="iterations between the saves averaged")
@@ -84,7 +94,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     n = (args.last - args.first) // args.every + 1
-    print(f"{dst}: the average of {n} saves of {args.run} ({args.first}-{args.last}, every {args.every})")
+    runs = ", ".join(str(r) for r in args.run)
+    print(f"{dst}: the average of {n * len(args.run)} saves of {runs} ({args.first}-{args.last}, every {args.every})")
     return 0
 
 

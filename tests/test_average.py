@@ -56,3 +56,24 @@ def test_bad_ranges_and_runs_are_named_and_write_nothing(run, tmp_path, capsys):
     assert main(["--run", str(run), "--first", "200", "--last", "250", "--out", str(out)]) == 2
     assert "config.yaml: the run's resolved config is needed" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_average_over_two_runs_weighs_every_save_the_same(run, tmp_path):
+    twin = tmp_path / "twin"
+    twin.mkdir()
+    for it, w in ((100, 3.0), (150, 12.0), (200, 0.0)):
+        _save(twin, it, w, count=7, std=0.5)
+    out = tmp_path / "soup"
+    assert main(["--run", str(run), str(twin), "--first", "100", "--last", "200", "--out", str(out)]) == 0
+    ck = torch.load(out / "model_200.pt", weights_only=False)
+    # (1 + 2 + 6 + 3 + 12 + 0) / 6 = 4; the std (0.3 + 0.2 + 0.1 + 3 * 0.5) / 6 = 0.35
+    torch.testing.assert_close(ck["actor_state_dict"]["mlp.0.weight"], torch.full((2, 3), 4.0))
+    torch.testing.assert_close(ck["actor_state_dict"]["distribution.std_param"], torch.full((3,), 0.35))
+    # everything else, and the config, from the first run's last save
+    assert ck["actor_state_dict"]["obs_normalizer.count"].item() == 2000 and ck["env_state"] == {"motion": 200}
+    assert (out / "config.yaml").read_text() == (run / "config.yaml").read_text()
+    assert sorted(zip(ck["averaged_runs"], ck["averaged_from"], strict=True)) == sorted(
+        [(str(r), it) for r in (run, twin) for it in (100, 150, 200)])
+    (twin / "model_150.pt").unlink()
+    with pytest.raises(FileNotFoundError, match=r"twin: 1 of 3 saves are missing \(first: model_150.pt\)"):
+        write_average([run, twin], 100, 200, 50, tmp_path / "soup2")
