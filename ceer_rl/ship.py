@@ -112,6 +112,10 @@ def average_command(run: Path, ckpt: Path, state: dict) -> str | None:
     its = state.get("averaged_from")
     if its is None:
         return None
+    runs = list(dict.fromkeys(state.get("averaged_runs", [])))
+    if len(runs) > 1:
+        raise ValueError(f"{ckpt}: averaged over the saves of {len(runs)} runs ({', '.join(runs)}); "
+                         "only the average of one run's saves can be shipped (its card has one lineage)")
     steps = {b - a for a, b in zip(its, its[1:], strict=False)}
     if not its or len(steps) > 1 or (steps and min(steps) <= 0) or its[-1] != int(state["iter"]):
         raise ValueError(f"{ckpt}: averaged_from {its} is not an evenly spaced range ending at its iteration "

@@ -109,6 +109,12 @@ def test_train_then_resume(tmp_path):
     torch.save(ragged, tmp_path / "ragged.pt")
     with pytest.raises(ValueError, match=r"ragged.pt: averaged_from \[0, 2, 3\] is not an evenly spaced range"):
         ship(run, tmp_path / "wrong", [], checkpoint=tmp_path / "ragged.pt")
+    soup = torch.load(avg, weights_only=False)
+    soup["averaged_runs"] = [str(run), str(other), str(run)]  # `ceer_rl.average --run A B`: two lineages
+    torch.save(soup, tmp_path / "soup.pt")
+    with pytest.raises(ValueError, match=r"soup.pt: averaged over the saves of 2 runs .*only the average of one run"):
+        ship(run, tmp_path / "wrong", [], checkpoint=tmp_path / "soup.pt")
+    assert not (tmp_path / "wrong").exists()
     bad = tmp_path / "bad.json"
     bad.write_text("{}")  # not a ceer-eval result: shipping fails and writes nothing
     with pytest.raises(KeyError):
