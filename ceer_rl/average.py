@@ -39,18 +39,19 @@ def save_paths(run: Path, first: int, last: int, every: int) -> list[Path]:
     return paths
 
 
-def average_checkpoints(paths: list[Path]) -> dict:
-    """The last checkpoint of ``paths`` with its networks' float tensors averaged over all of them."""
+def average_checkpoints(paths: list[Path], base: int = -1) -> dict:
+    """The checkpoint ``paths[base]`` (default: the last) with its networks' float tensors
+    averaged over all of ``paths``."""
     checkpoints = [torch.load(p, map_location="cpu", weights_only=False) for p in paths]
-    out = dict(checkpoints[-1])
+    out = dict(checkpoints[base])
     for net in AVERAGED_NETWORKS:
         if net not in out:
-            raise ValueError(f"{paths[-1]}: no {net} (a checkpoint of `ceer-train` is needed)")
+            raise ValueError(f"{paths[base]}: no {net} (a checkpoint of `ceer-train` is needed)")
         ref = out[net]
         for p, ck in zip(paths, checkpoints, strict=True):
             sd = ck.get(net, {})
             if sd.keys() != ref.keys() or any(sd[k].shape != ref[k].shape for k in ref):
-                raise ValueError(f"{p}: {net} has other tensors or shapes than {paths[-1].name}; "
+                raise ValueError(f"{p}: {net} has other tensors or shapes than {paths[base].name}; "
                                  "only saves of one run (one network layout) can be averaged")
         out[net] = {k: torch.stack([ck[net][k] for ck in checkpoints]).mean(0) if v.is_floating_point() else v
                     for k, v in ref.items()}
@@ -65,13 +66,12 @@ def write_average(runs: Path | list[Path], first: int, last: int, every: int, ou
     runs = [Path(runs)] if isinstance(runs, (str, Path)) else [Path(r) for r in runs]
     if not runs:
         raise ValueError("--run: expected at least one run folder")
-    # the first run's last save supplies everything but the networks: it goes last
-    paths = [p for run in runs[1:] for p in save_paths(run, first, last, every)] + save_paths(runs[0], first, last,
-                                                                                             every)
+    per_run = [save_paths(run, first, last, every) for run in runs]
     config = runs[0] / "config.yaml"
     if not config.exists():
         raise FileNotFoundError(f"{config}: the run's resolved config is needed beside the average")
-    ckpt = average_checkpoints(paths)
+    # everything but the networks comes from the first run's last save
+    ckpt = average_checkpoints([p for paths in per_run for p in paths], base=len(per_run[0]) - 1)
     out.mkdir(parents=True, exist_ok=True)
     dst = out / f"model_{last}.pt"
     atomic_torch_save(ckpt, dst)

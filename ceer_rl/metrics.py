@@ -101,6 +101,7 @@ def summarize(traces: list[EpisodeTrace]) -> dict:
     jerk = np.concatenate([t.jerk().reshape(-1) for t in traces])
     joints = np.concatenate([np.asarray(t.joint_err_rad).reshape(-1) for t in traces])
     falls = [fall_context(t) for t in traces if t.fell]
+    pelvis_offs = [f["pelvis_height_off_m"] for f in falls if f["pelvis_height_off_m"] is not None]
     return {
         "episodes": len(traces),
         "frames": int(sum(len(t.ee_pos_err_m) for t in traces)),
@@ -118,8 +119,6 @@ def summarize(traces: list[EpisodeTrace]) -> dict:
         "falls_per_min": float(sum(t.fell for t in traces) / (sum(len(t.ee_pos_err_m) * t.dt for t in traces) / 60.0)),
         "fall_causes": {c: sum(f["cause"] == c for f in falls) for c in FALL_CAUSES},
         "falls": falls,
-        "falls_pelvis": {"below_reference": sum(f["pelvis_height_off_m"] is not None and f["pelvis_height_off_m"] < 0
-                                                for f in falls),
-                         "above_reference": sum(f["pelvis_height_off_m"] is not None and f["pelvis_height_off_m"] >= 0
-                                                for f in falls)},
+        "falls_pelvis": {"below_reference": sum(off < 0 for off in pelvis_offs),
+                         "above_reference": sum(off >= 0 for off in pelvis_offs)},
     }
