@@ -178,3 +178,57 @@ def test_pull_forces_in_the_heading_frame():
     f = pull_forces_w(np.array([np.pi / 2, np.pi / 2]), np.array([np.pi / 2, 0.0]), 20.0, point=2)
     np.testing.assert_allclose(f[:, 2], [[-20.0, 0.0, 0.0], [0.0, 20.0, 0.0]], atol=1e-12)
     assert not f[:, :2].any()
+
+
+def test_support_relative_error_hand_worked():
+    from ceer_envs.mdp.tracking import support_relative_error_xy
+
+    # robot: torso at (0.30, 0.10), feet at (0.2, 0.2) and (0.2, 0.0): 0.10 m ahead of their midpoint.
+    # target: torso at (1.05, 0.0), reference feet at (1.0, +-0.1): 0.05 m ahead. Error: 0.05 m along x.
+    e = support_relative_error_xy(np.array([[0.30, 0.10, 1.0]]), np.array([[[0.2, 0.2, 0.0], [0.2, 0.0, 0.0]]]),
+                                  np.array([[1.05, 0.0, 0.9]]), np.array([[[1.0, 0.1, 0.0], [1.0, -0.1, 0.0]]]))
+    np.testing.assert_allclose(e, [[0.05, 0.0]], atol=1e-12)
+
+
+def test_torso_support_follows_the_impedance_target_over_the_feet():
+    from ceer_envs.mdp.tracking import FEET_BODIES, _ids, torso_support_impedance_exp
+
+    env = make_vec_env("CEER/G1Track-v0", num_envs=2, seed=0, nthread=1)
+    env.reset(seed=0)
+    f, m = env.components["forces"], env.components["motion"]
+    probe = np.zeros((2, 3, 3))
+    probe[1, 2] = [40.0, 0.0, 0.0]  # world 1: 40 N at the torso moves its target 0.1 m along x (Kp 400)
+    f.probe_force_w = probe
+    env.step(np.zeros((2, 29), np.float32))
+    b = _ids(env, FEET_BODIES)
+    torso = f.point_pos_w(env)[:, 2, :2] - env.sim.xpos[:, b + 1, :2].mean(axis=1)
+    target = f.x_ref_w[:, 2, :2] - m.body_pos_target_w[:, b, :2].mean(axis=1)
+    target[1, 0] += 0.1
+    expected = np.exp(-np.sum((torso - target) ** 2, axis=1) / 0.15**2)
+    np.testing.assert_allclose(torso_support_impedance_exp(env, sigma_m=0.15), expected, atol=1e-9)
+
+
+def test_force_excess_points_reach_the_env_and_leave_out_the_torso():
+    from hydra import compose, initialize_config_module
+
+    from ceer_envs.mdp.tracking import force_excess
+    from ceer_rl.config import make_env
+
+    with initialize_config_module(config_module="ceer_conf", version_base=None):
+        cfg = compose(config_name="config", overrides=[
+            "stage=teacher", "env.num_envs=2", "env.sim_threads=1", "reward.torso_support=1.5",
+            "env.task_kwargs.force_excess_points=[left_hand,right_hand]"])
+        bad = compose(config_name="config", overrides=["stage=teacher", "env.num_envs=2",
+                                                       "env.task_kwargs.force_excess_points=[torso,head]"])
+    env = make_env(cfg)
+    assert env.rewards.terms["force_excess"].params["points"] == (0, 1)
+    assert env.rewards.terms["torso_support"].weight == 1.5
+    env.reset(seed=0)
+    f = env.components["forces"]
+    f.spring_w = np.zeros((2, 3, 3))
+    f.spring_w[:, 0, 0] = 25.0  # left hand: 5 N over the 20 N threshold
+    f.spring_w[:, 2, 1] = 50.0  # torso: 30 N over it
+    np.testing.assert_allclose(force_excess(env, 20.0, points=(0, 1)), 5.0)
+    np.testing.assert_allclose(force_excess(env, 20.0), 35.0)
+    with pytest.raises(ValueError, match=r"force_excess_points.*head"):
+        make_env(bad)

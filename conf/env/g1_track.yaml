@@ -19,4 +19,5 @@ task_kwargs:
   bin_group_shares: null  # fixed shares of the episode starts for clip folders, e.g. {omomo: 0.05}
   force_mode_probs: null  # spring-force modes none/left/right/both/partial per episode (null: 0.1, 0.2, 0.2, 0.25, 0.25)
   force_cfg: null   # other ForceCfg fields for training, e.g. {cap_n: [25, 35]} (evaluation uses the defaults)
+  force_excess_points: null  # push points whose spring force beyond 20 N is penalised (null: left_hand, right_hand, torso)
   bin_failures: null  # terminations that count as failures for the adaptive bins (null: all), e.g. [anchor_height, anchor_orientation]

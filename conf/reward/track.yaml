@@ -1,6 +1,7 @@
 # weight of each reward term of CEER/G1Track-v0, by name (unknown names are an error)
 ee_impedance: 1.0
 force_excess: -0.05
+torso_support: 0.0  # torso over the feet as the impedance law says (x_ref + F/Kp relative to the stance)
 body_pos: 1.0
 body_rot: 1.0
 body_lin_vel: 1.0

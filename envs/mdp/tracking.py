@@ -14,6 +14,7 @@ import numpy as np
 from ceer_envs import math_np
 from ceer_envs.command import ee_root_command
 from ceer_envs.mdp import state
+from ceer_envs.mdp.forces import POINT_NAMES
 
 if TYPE_CHECKING:
     from ceer_envs.vector_env import CeerVectorEnv
@@ -96,10 +97,36 @@ def ee_impedance_exp(env: CeerVectorEnv, sigma_m: float = 0.1) -> np.ndarray:
     return np.mean(np.exp(-err / sigma_m**2), axis=1)
 
 
-def force_excess(env: CeerVectorEnv, safe_n: float = 20.0) -> np.ndarray:
-    """Spring force beyond a safety threshold, summed over points (N): the robot resisted."""
+def force_excess(env: CeerVectorEnv, safe_n: float = 20.0, points: tuple[int, ...] = (0, 1, 2)) -> np.ndarray:
+    """Spring force beyond a safety threshold, summed over the push points ``points`` (indices
+    into left hand, right hand, torso) (N): the robot resisted.
+
+    The spring is the uncapped k (anchor - point), so the penalty grows as long as the anchor
+    drifts on and the point does not follow it."""
     f = env.components["forces"]
-    return np.sum(np.maximum(0.0, np.linalg.norm(f.spring_w, axis=-1) - safe_n), axis=1)
+    return np.sum(np.maximum(0.0, np.linalg.norm(f.spring_w[:, list(points)], axis=-1) - safe_n), axis=1)
+
+
+def support_relative_error_xy(point_w: np.ndarray, feet_w: np.ndarray, target_w: np.ndarray,
+                              feet_target_w: np.ndarray) -> np.ndarray:
+    """Horizontal offset of a point from the feet's midpoint, minus its target's offset from
+    the target feet's midpoint (m). Shapes (N, 3), (N, 2, 3), (N, 3), (N, 2, 3) -> (N, 2)"""
+    return ((point_w[:, :2] - feet_w[:, :, :2].mean(axis=1))
+            - (target_w[:, :2] - feet_target_w[:, :, :2].mean(axis=1)))
+
+
+def torso_support_impedance_exp(env: CeerVectorEnv, sigma_m: float = 0.15) -> np.ndarray:
+    """exp(-|e|^2 / sigma^2), e: the torso point's horizontal offset from the feet's midpoint
+    minus its impedance target's (x_ref + F/Kp) offset from the reference feet's midpoint.
+
+    The body targets are anchored at the robot's pelvis, so the other tracking terms hardly see
+    the whole body moving over its feet with a pull. This term does: the torso yields F/Kp
+    relative to the stance, as the impedance law says, and no more."""
+    m, f, b = env.components["motion"], env.components["forces"], _ids(env, FEET_BODIES)
+    torso = POINT_NAMES.index("torso")
+    err = support_relative_error_xy(f.point_pos_w(env)[:, torso], state.body_pos_w(env)[:, b],
+                                    f.x_imp_w[:, torso], m.body_pos_target_w[:, b])
+    return np.exp(-np.sum(err**2, axis=1) / sigma_m**2)
 
 
 def _vector_tracking_exp(actual: np.ndarray, target: np.ndarray, sigma: float) -> np.ndarray:

@@ -47,6 +47,7 @@ def make_track_cfg(
     bin_group_shares: dict[str, float] | None = None,
     force_mode_probs: tuple[float, ...] | None = None,
     force_cfg: dict | None = None,
+    force_excess_points: tuple[str, ...] | None = None,
 ) -> EnvCfg:
     """The tracking task. ``motions``: clip files/folders (default: the manifest's ``split``).
     ``extra_motions``: clip files/folders added to those (e.g. ``ceer-motions generate
@@ -74,6 +75,11 @@ def make_track_cfg(
     ``force_cfg``: other fields of :class:`~ceer_envs.mdp.forces.ForceCfg` that differ from
     its defaults, e.g. ``{"cap_n": (25.0, 35.0)}`` for harder springs in training (evaluation
     always uses the defaults).
+    ``force_excess_points``: the push points whose spring force beyond the safety threshold the
+    ``force_excess`` term penalises (None: all of ``left_hand``, ``right_hand``, ``torso``).
+    Without the torso, the policy is no longer paid to follow the torso's drifting anchor with
+    its whole body; ``torso_support`` (weight 0 by default) then asks the torso to yield only
+    F/Kp relative to the feet.
     """
     proprio = proprio_group(joint_pos_history, action_history)
     ref_joints = {
@@ -95,9 +101,11 @@ def make_track_cfg(
         "actuator_torque": ObsTerm(obs.actuator_torque, scale=0.02, mirror=mir.joints),
     }
     command = {"command_ee": ObsTerm(trk.command_ee, mirror=mir.ee_root_command)}
+    excess_points = point_indices(force_excess_points, "force_excess_points")
     rewards = {
         "ee_impedance": Term(trk.ee_impedance_exp, weight=1.0, params={"sigma_m": 0.1}),
-        "force_excess": Term(trk.force_excess, weight=-0.05, params={"safe_n": 20.0}),
+        "force_excess": Term(trk.force_excess, weight=-0.05, params={"safe_n": 20.0, "points": excess_points}),
+        "torso_support": Term(trk.torso_support_impedance_exp, weight=0.0, params={"sigma_m": 0.15}),
         "body_pos": Term(trk.body_pos_exp, weight=1.0, params={"sigma_m": 0.3}),
         "body_rot": Term(trk.body_rot_exp, weight=1.0, params={"sigma_rad": 0.4}),
         "body_lin_vel": Term(trk.body_lin_vel_exp, weight=1.0, params={"sigma": 1.0}),
@@ -159,6 +167,17 @@ def make_track_cfg(
         episode_length_s=episode_length_s,
         obs_noise=randomize,
     )
+
+
+def point_indices(names: tuple[str, ...] | None, where: str) -> tuple[int, ...]:
+    """Indices into POINT_NAMES of ``names`` (None: all of them); unknown names are an error."""
+    if names is None:
+        return tuple(range(len(POINT_NAMES)))
+    unknown = [n for n in names if n not in POINT_NAMES]
+    if unknown or not names:
+        raise ValueError(f"env.task_kwargs.{where}: {list(names)}; expected a non-empty list of "
+                         f"{', '.join(POINT_NAMES)}")
+    return tuple(POINT_NAMES.index(n) for n in names)
 
 
 def force_config(mode_probs: tuple[float, ...] | None = None, fields: dict | None = None) -> ForceCfg:
