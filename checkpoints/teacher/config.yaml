@@ -30,12 +30,16 @@ env:
     - 0.15
     - 0.5
     force_cfg: null
+    force_excess_points:
+    - left_hand
+    - right_hand
     bin_failures:
     - anchor_height
     - anchor_orientation
 reward:
   ee_impedance: 1.0
   force_excess: -0.05
+  torso_support: 4.0
   body_pos: 1.0
   body_rot: 1.0
   body_lin_vel: 1.0
@@ -100,11 +104,11 @@ algo:
     schedule: fixed
     desired_kl: 0.01
 seed: 0
-max_iterations: 20000
-run_name: fallpen
+max_iterations: 20001
+run_name: tsup4
 resume: true
-run_dir: runs/teacher/fallpen
-resume_from: checkpoints/teacher/model.pt
+run_dir: runs/teacher/tsup4
+resume_from: runs/teacher/tsup2/model_16500.pt
 resume_from_std_scale: 1.0
 torch_threads: 1
 symmetry: false
