@@ -1,14 +1,19 @@
-"""From a composed Hydra config to the env and the rsl-rl runner config."""
+"""From a composed Hydra config to the env and the rsl-rl runner config.
+
+A run's config has ``stage.task`` (the task id), ``task`` (its typed settings, a dataclass of
+``ceer_envs``), ``env`` (worlds and threads), ``algo`` (rsl-rl's runner config, passed through)
+and ``schedule`` (:mod:`ceer_rl.schedule`).
+"""
 
 from __future__ import annotations
 
-from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from ceer_envs.registry import make_task_cfg
-from ceer_envs.terms import with_weights
+import ceer_conf  # noqa: F401 (registers the typed task configs with Hydra)
+from ceer_envs.registry import make_task_cfg, task_settings
 from ceer_envs.vector_env import CeerVectorEnv
 
 
@@ -16,19 +21,38 @@ def to_dict(cfg: DictConfig | dict) -> dict[str, Any]:
     return OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
 
 
-def make_env(cfg: DictConfig, num_envs: int | None = None, seed: int | None = None) -> CeerVectorEnv:
-    """The vector env of ``cfg.stage.task`` with ``cfg.env`` settings and ``cfg.reward`` weights."""
-    env_cfg = to_dict(cfg.env)
-    task_cfg = make_task_cfg(cfg.stage.task, **env_cfg.get("task_kwargs", {}))
-    task_cfg = replace(task_cfg, rewards=with_weights(task_cfg.rewards, to_dict(cfg.reward), where="conf/reward"))
+def task_of(cfg: DictConfig) -> Any:
+    """The typed task settings of ``cfg`` (``cfg.task`` for the task ``cfg.stage.task``)."""
+    return task_settings(cfg.stage.task, to_dict(cfg.task), where="task")
+
+
+def make_env(cfg: DictConfig, num_envs: int | None = None, seed: int | None = None,
+             task: Any = None) -> CeerVectorEnv:
+    """The vector env of ``cfg.stage.task`` with the settings ``task`` (default: ``cfg.task``)."""
+    task = task_of(cfg) if task is None else task
     return CeerVectorEnv(
-        task_cfg,
-        num_envs=int(num_envs or env_cfg["num_envs"]),
-        nthread=int(env_cfg.get("sim_threads", 0)),
+        make_task_cfg(cfg.stage.task, task),
+        num_envs=int(num_envs or cfg.env.num_envs),
+        nthread=int(cfg.env.get("sim_threads", 0)),
         seed=int(cfg.seed if seed is None else seed),
-        obs_noise=bool(env_cfg.get("obs_noise", True)),
         return_final_obs=False,
     )
+
+
+def load_run_config(path: Path) -> DictConfig:
+    """A run's resolved ``config.yaml``, checked against the typed task settings of its stage."""
+    cfg = OmegaConf.load(path)
+    if "task_kwargs" in cfg.get("env", {}):
+        raise ValueError(f"{path}: env.task_kwargs is the layout from before the typed task configs; "
+                         "recompose it with `ceer-train stage=... --cfg job` and the run's overrides")
+    for key in ("stage", "task", "env", "algo"):
+        if key not in cfg:
+            raise ValueError(f"{path}: no '{key}' section (a config.yaml written by ceer-train is needed)")
+    try:
+        task_settings(cfg.stage.task, to_dict(cfg.task), where=f"{path}: task")
+    except (TypeError, ValueError, KeyError) as exc:
+        raise ValueError(str(exc)) from None
+    return cfg
 
 
 MIRROR_AUGMENTATION = "ceer_rl.rsl_adapter:mirror_augmentation"

@@ -8,13 +8,16 @@
 * :func:`make_runner` builds the runner from a plain config dict; ``learner_threads``
   gives PPO's update its own torch thread count (the rollout's small per-step batches
   run fastest on one thread, the update's minibatches on all cores).
+* The checkpoint layout (``actor_state_dict``, ``iter``, ...), its loading (always
+  ``weights_only=True``: a checkpoint is data, never code), weight averaging of saves and the
+  log tags of the training curve are known here alone.
 """
 
 from __future__ import annotations
 
 import copy
-import math
 import os
+import pickle
 import re
 import weakref
 from pathlib import Path
@@ -26,10 +29,16 @@ from rsl_rl.env import VecEnv
 from rsl_rl.runners import OnPolicyRunner
 from tensordict import TensorDict
 
+from ceer_envs.atomic import replacing
 from ceer_envs.mirror import action_mirror
 from ceer_envs.vector_env import CeerVectorEnv
 
 CHECKPOINT_PATTERN = re.compile(r"^model_(\d+)\.pt$")
+NETWORKS = ("actor_state_dict", "critic_state_dict")
+"""The networks of a checkpoint (weights, observation normaliser, action std)."""
+CURVE_TAGS = {"mean_episode_length": "Train/mean_episode_length", "mean_reward": "Train/mean_reward",
+              "collection_s": "Perf/collection_time", "learning_s": "Perf/learning_time"}
+"""The training curve's series and rsl-rl's TensorBoard tag of each."""
 
 
 class RslVecEnv(VecEnv):
@@ -104,11 +113,78 @@ def _torch_mirrors(env: CeerVectorEnv):
 
 def atomic_torch_save(obj: Any, path: Path) -> None:
     """``torch.save`` to a temporary beside ``path``, synced, then renamed over it."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.save(obj, tmp)
-    with open(tmp, "rb") as f:
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    with replacing(Path(path)) as tmp:
+        torch.save(obj, tmp)
+
+
+def load_checkpoint(path: Path | str) -> dict:
+    """A checkpoint's contents, loaded as data (``weights_only=True``): tensors, numbers, strings,
+    lists and dicts. A file that holds pickled objects is refused with a one-line error naming it."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such checkpoint")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ValueError(f"{path}: refused, the checkpoint holds pickled objects, not only tensors and plain "
+                         f"data ({first[:160]})") from None
+    except (RuntimeError, EOFError, OSError) as exc:
+        raise ValueError(f"{path}: not a readable checkpoint ({str(exc).splitlines()[0][:160]})") from None
+    if not isinstance(state, dict) or not all(k in state for k in (*NETWORKS, "iter")):
+        raise ValueError(f"{path}: not a ceer-train checkpoint (expected {', '.join(NETWORKS)} and iter)")
+    return state
+
+
+def checkpoint_iteration(state: dict) -> int:
+    """The last iteration a checkpoint's state completed (0-based)."""
+    return int(state["iter"])
+
+
+def checkpoint_env_state(state: dict) -> dict | None:
+    """The env's state kept in a checkpoint (``CeerVectorEnv.state_dict()``), None in older files."""
+    return state.get("env_state")
+
+
+def average_checkpoints(paths: list[Path], base: int = -1) -> dict:
+    """The checkpoint ``paths[base]`` (default: the last) with its networks' float tensors
+    averaged over all of ``paths`` (integer counters, optimizer, env state and ``iter`` stay
+    the base's); ``averaged_from`` lists the iterations and ``averaged_runs`` the run of each."""
+    checkpoints = [load_checkpoint(p) for p in paths]
+    out = dict(checkpoints[base])
+    for net in NETWORKS:
+        ref = out[net]
+        for p, ck in zip(paths, checkpoints, strict=True):
+            sd = ck[net]
+            if sd.keys() != ref.keys() or any(sd[k].shape != ref[k].shape for k in ref):
+                raise ValueError(f"{p}: {net} has other tensors or shapes than {paths[base].name}; "
+                                 "only saves of one network layout can be averaged")
+        out[net] = {k: torch.stack([ck[net][k] for ck in checkpoints]).mean(0) if v.is_floating_point() else v
+                    for k, v in ref.items()}
+    out["averaged_from"] = [checkpoint_iteration(ck) for ck in checkpoints]
+    out["averaged_runs"] = [str(p.parent) for p in paths]
+    return out
+
+
+def averaged_from(state: dict) -> list[int] | None:
+    """The iterations a checkpoint is the mean of (None: a plain save)."""
+    its = state.get("averaged_from")
+    return None if its is None else [int(i) for i in its]
+
+
+def load_networks(runner: CeerRunner, state: dict) -> None:
+    """Replace the runner's actor and critic (weights, normalisers, std) by those of ``state``."""
+    runner.alg.load({k: state[k] for k in NETWORKS}, {"actor": True, "critic": True}, strict=True)
+
+
+def read_curve(run: Path) -> dict[str, dict[int, float]]:
+    """The training curve of a run folder's TensorBoard logs: series (CURVE_TAGS) -> {iteration: value}."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(run), size_guidance={"scalars": 0})
+    acc.Reload()
+    tags = set(acc.Tags().get("scalars", []))
+    return {name: {e.step: e.value for e in acc.Scalars(tag)} for name, tag in CURVE_TAGS.items() if tag in tags}
 
 
 class CeerRunner(OnPolicyRunner):
@@ -131,12 +207,47 @@ class CeerRunner(OnPolicyRunner):
         if writer is not None and hasattr(writer, "close"):
             writer.close()
 
+    def load(self, path: str, load_cfg: dict | None = None, strict: bool = True,
+             map_location: str | None = None) -> dict:
+        """rsl-rl's ``load``, reading the file as data only (:func:`load_checkpoint`)."""
+        loaded = load_checkpoint(path)
+        if self.alg.load(loaded, load_cfg, strict):
+            self.current_learning_iteration = checkpoint_iteration(loaded)
+        return loaded.get("infos")
+
     def load_env_state(self, path: str) -> bool:
         """Restore the env state of checkpoint ``path``; False when it has none (older files)."""
-        state = torch.load(path, weights_only=False, map_location="cpu").get("env_state")
+        state = checkpoint_env_state(load_checkpoint(path))
         if state is not None:
             self.env.env.load_state_dict(state)
         return state is not None
+
+    def swap_env(self, env: CeerVectorEnv) -> None:
+        """Go on training on ``env`` (same observation layout and number of worlds), e.g. the
+        env of the next phase of a schedule; it takes over the current env's state."""
+        old = self.env.env
+        if env.num_envs != old.num_envs or {g: b.shape for g, b in env.observations().items()} != {
+                g: b.shape for g, b in old.observations().items()}:
+            raise ValueError("swap_env: the new env's worlds or observation groups differ from the current one's")
+        env.load_state_dict(old.state_dict())
+        self.env = RslVecEnv(env)
+
+    def apply_algorithm_settings(self, algorithm: dict, set_learning_rate: bool) -> None:
+        """Set PPO's ``schedule`` and ``entropy_coef`` from ``algorithm`` (rsl-rl's algorithm config)
+        and, when ``set_learning_rate`` or under a fixed schedule, its ``learning_rate``; under the
+        adaptive schedule a resumed run otherwise keeps the rate it had adapted to."""
+        alg = self.alg
+        alg.schedule = algorithm.get("schedule", alg.schedule)
+        alg.entropy_coef = float(algorithm.get("entropy_coef", alg.entropy_coef))
+        if set_learning_rate or alg.schedule == "fixed":
+            alg.learning_rate = float(algorithm.get("learning_rate", alg.learning_rate))
+            for group in alg.optimizer.param_groups:
+                group["lr"] = alg.learning_rate
+
+    def algorithm_settings(self) -> dict[str, Any]:
+        """PPO's current ``learning_rate``, ``schedule`` and ``entropy_coef``."""
+        return {"learning_rate": self.alg.learning_rate, "schedule": self.alg.schedule,
+                "entropy_coef": self.alg.entropy_coef}
 
 
 def latest_checkpoint(run_dir: Path) -> Path | None:
@@ -178,47 +289,36 @@ def _with_torch_threads(fn, threads: int):
 
 
 def resume(runner: CeerRunner, checkpoint: Path) -> int:
-    """Load every state (models, optimizer, iteration, env) of ``checkpoint``.
-
-    The optimizer's learning rate is the checkpoint's under the ``adaptive`` schedule (it is
-    part of the run's state) and the config's under a ``fixed`` one (rsl-rl would keep the
-    checkpoint's, so a fine-tuning run could not set its own). Returns the number of
-    iterations completed: a checkpoint is saved at the end of iteration ``iter`` (0-based),
-    so training goes on with iteration ``iter + 1``.
+    """Load every state (models, optimizer, iteration, env) of ``checkpoint``. Returns the number
+    of iterations completed: a checkpoint is saved at the end of iteration ``iter`` (0-based), so
+    training goes on with iteration ``iter + 1``. (The learning rate is the optimizer's, as
+    saved; :meth:`CeerRunner.apply_algorithm_settings` sets the config's.)
     """
-    algo = runner.cfg["algorithm"]
     runner.load(str(checkpoint))
     runner.load_env_state(str(checkpoint))
-    if algo.get("schedule", "adaptive") == "fixed" and "learning_rate" in algo:
-        runner.alg.learning_rate = float(algo["learning_rate"])
-        for group in runner.alg.optimizer.param_groups:
-            group["lr"] = runner.alg.learning_rate
     runner.current_learning_iteration += 1
     return runner.current_learning_iteration
 
 
-def scale_action_std(runner: CeerRunner, factor: float) -> torch.Tensor:
-    """Multiply the actor's action std by ``factor`` (> 0), in place; return the new std.
-
-    For a fine-tuning run that should explore less than the run it starts from. Works on
-    rsl-rl's Gaussian distribution with either std parameterisation ("scalar" or "log").
-    """
-    if not factor > 0:
-        raise ValueError(f"resume_from_std_scale={factor}: expected a number > 0")
-    dist = runner.alg.actor.distribution
-    with torch.no_grad():
-        if getattr(dist, "std_type", None) == "scalar":
-            dist.std_param.mul_(factor)
-            return dist.std_param.detach().clone()
-        if getattr(dist, "std_type", None) == "log":
-            dist.log_std_param.add_(math.log(factor))
-            return dist.log_std_param.detach().exp()
-    raise ValueError(f"resume_from_std_scale: the actor's distribution {type(dist).__name__} has no "
-                     "scalar or log std parameter to scale")
+def learn(runner: CeerRunner, iterations: int, first: bool) -> int:
+    """Train ``iterations`` iterations from the runner's current one (``first``: the run's very
+    first, which spreads the initial episode lengths); the last one is saved. Returns the next
+    iteration."""
+    runner.learn(num_learning_iterations=iterations, init_at_random_ep_len=first)
+    runner.current_learning_iteration += 1
+    return runner.current_learning_iteration
 
 
 def load_policy(checkpoint: Path, env: CeerVectorEnv, train_cfg: dict):
-    """Inference policy (obs TensorDict -> actions) from a checkpoint."""
+    """Inference policy (observations as numpy groups -> numpy actions) from a checkpoint."""
     runner = make_runner(env, train_cfg, log_dir=None)
     runner.load(str(checkpoint), load_cfg={"actor": True})
-    return runner.get_inference_policy()
+    policy = runner.get_inference_policy()
+
+    def act(observations: dict[str, np.ndarray]) -> np.ndarray:
+        obs = TensorDict({g: torch.from_numpy(b.copy()) for g, b in observations.items()},
+                         batch_size=[env.num_envs])
+        with torch.inference_mode():
+            return policy(obs).numpy()
+
+    return act

@@ -5,14 +5,13 @@ logs and atomic checkpoints ``model_<it>.pt``. Running the same command again
 resumes from the latest checkpoint (``resume=true``), so a killed run loses at most
 one save interval. ``max_iterations`` is the total, not the number still to run.
 ``resume_from=PATH`` starts an empty run folder from a checkpoint file (models,
-optimizer and iteration count), e.g. a committed one on a fresh machine;
-``resume_from_std_scale=F`` multiplies its action std by F at that start (a fine-tuning
-run that explores less), once: resuming the new run folder later keeps its own std.
+optimizer, iteration count and env state), e.g. a committed one on a fresh machine.
+The config's ``schedule`` (:mod:`ceer_rl.schedule`) is applied phase by phase, and each
+phase is printed when it starts, so a resumed run goes on in the phase it was in.
 """
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from pathlib import Path
@@ -21,58 +20,88 @@ import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from ceer_rl.config import make_env, runner_cfg
-from ceer_rl.rsl_adapter import latest_checkpoint, make_runner, resume, scale_action_std
-
-
-def _write_resolved_config(cfg: DictConfig, run_dir: Path) -> None:
-    path = run_dir / "config.yaml"
-    tmp = run_dir / ".config.yaml.tmp"
-    tmp.write_text(OmegaConf.to_yaml(cfg, resolve=True))
-    os.replace(tmp, path)
+from ceer_envs.atomic import write_text_atomic
+from ceer_rl import schedule as sched
+from ceer_rl.config import make_env, runner_cfg, task_of, to_dict
+from ceer_rl.rsl_adapter import (
+    average_checkpoints,
+    latest_checkpoint,
+    learn,
+    load_networks,
+    make_runner,
+    resume,
+)
 
 
 def train(cfg: DictConfig) -> Path:
     """Train (or resume) the run described by ``cfg``; return the run folder."""
     torch.set_num_threads(int(cfg.torch_threads))
     torch.manual_seed(int(cfg.seed))
+    phases = sched.read_schedule(cfg)
     run_dir = Path(cfg.run_dir).resolve()
     run_dir.mkdir(parents=True, exist_ok=True)
-    _write_resolved_config(cfg, run_dir)
+    write_text_atomic(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
 
-    t0 = time.perf_counter()
-    env = make_env(cfg)
-    print(f"[ceer-train] {cfg.stage.task}: {env.num_envs} worlds on {env.sim.nthread} sim threads, "
-          f"step {env.step_dt * 1000:.0f} ms, episode {env.max_episode_length} steps "
-          f"(built in {time.perf_counter() - t0:.1f} s)", flush=True)
-    runner = make_runner(env, runner_cfg(cfg), log_dir=run_dir, learner_threads=int(cfg.learner_threads))
-
-    start = 0
     ckpt = latest_checkpoint(run_dir) if cfg.resume else None
-    from_other_run = ckpt is None and bool(cfg.get("resume_from"))
-    if from_other_run:
+    if ckpt is None and cfg.get("resume_from"):
         # a fresh run folder continuing a committed checkpoint (e.g. checkpoints/teacher/model.pt)
         ckpt = Path(cfg.resume_from).expanduser()
         if not ckpt.is_file():
             raise FileNotFoundError(f"resume_from={cfg.resume_from}: no such checkpoint")
+    start = _checkpoint_next_iteration(ckpt) if ckpt is not None else 0
+    total = int(cfg.max_iterations)
+
+    phase = sched.phase_at(phases, start)
+    phase_cfg = sched.config_at(cfg, phase)
+    t0 = time.perf_counter()
+    env = make_env(cfg, task=task_of(phase_cfg), seed=_env_seed(cfg, phase))
+    print(f"[ceer-train] {cfg.stage.task}: {env.num_envs} worlds on {env.sim.nthread} sim threads, "
+          f"step {env.step_dt * 1000:.0f} ms, episode {env.max_episode_length} steps "
+          f"(built in {time.perf_counter() - t0:.1f} s)", flush=True)
+    runner = make_runner(env, runner_cfg(phase_cfg), log_dir=run_dir, learner_threads=int(cfg.learner_threads))
     if ckpt is not None:
         start = resume(runner, ckpt)
         print(f"[ceer-train] resumed from {ckpt} ({start} iterations done)", flush=True)
-    std_scale = float(cfg.get("resume_from_std_scale", 1.0))
-    if from_other_run and std_scale != 1.0:
-        std = scale_action_std(runner, std_scale)
-        print(f"[ceer-train] action std x{std_scale:g}: mean {std.mean():.3f}", flush=True)
-    remaining = int(cfg.max_iterations) - start
-    if remaining <= 0:
-        print(f"[ceer-train] {run_dir} already has {start} of {cfg.max_iterations} iterations; nothing to do")
+    if start >= total:
+        print(f"[ceer-train] {run_dir} already has {start} of {total} iterations; nothing to do")
         return run_dir
-    print(f"[ceer-train] training iterations {start}..{cfg.max_iterations} into {run_dir}", flush=True)
+    print(f"[ceer-train] training iterations {start}..{total} into {run_dir}", flush=True)
+    it, task = start, task_of(phase_cfg)
     try:
-        runner.learn(num_learning_iterations=remaining, init_at_random_ep_len=(start == 0))
+        while it < total:
+            phase = sched.phase_at(phases, it)
+            phase_cfg = sched.config_at(cfg, phase)
+            entering = phase is not None and it == phase.start
+            if task_of(phase_cfg) != task:
+                task = task_of(phase_cfg)
+                runner.swap_env(make_env(cfg, task=task, seed=_env_seed(cfg, phase)))
+            if entering and phase.average_iterations():
+                saves = [run_dir / f"model_{i}.pt" for i in phase.average_iterations()]
+                missing = [p.name for p in saves if not p.is_file()]
+                if missing:
+                    raise FileNotFoundError(f"schedule[{phase.index}].average_saves: {run_dir} lacks {missing[0]} "
+                                            f"(and {len(missing) - 1} more); the saves to average must be kept")
+                load_networks(runner, average_checkpoints(saves))
+            runner.apply_algorithm_settings(to_dict(phase_cfg.algo)["algorithm"], set_learning_rate=entering)
+            end = sched.phase_end(phases, it, total)
+            print(f"[ceer-train] iterations {it}..{end}: {sched.describe(phase)} "
+                  f"(learning rate {runner.alg.learning_rate:g})", flush=True)
+            it = learn(runner, end - it, first=(it == 0))
     finally:
         runner.close_logs()
-    print(f"[ceer-train] done: {run_dir} (env unstable worlds reset: {env.unstable_count})")
+    print(f"[ceer-train] done: {run_dir} (env unstable worlds reset: {runner.env.env.unstable_count})")
     return run_dir
+
+
+def _env_seed(cfg: DictConfig, phase: sched.Phase | None) -> int:
+    """Each phase's env draws from its own stream, the same on a resume."""
+    return int(cfg.seed) + (0 if phase is None else 1000 * phase.index)
+
+
+def _checkpoint_next_iteration(ckpt: Path) -> int:
+    from ceer_rl.rsl_adapter import checkpoint_iteration, load_checkpoint
+
+    return checkpoint_iteration(load_checkpoint(ckpt)) + 1
 
 
 @hydra.main(version_base=None, config_path="pkg://ceer_conf", config_name="config")

@@ -1,14 +1,18 @@
 # ceer-train: the default is what `make train` runs.
-# The stage comes after the groups it selects (its own env, reward and algo options); an
-# ablation comes last and holds only its deltas.
+# The stage comes after the groups it selects (its own task and algo options); an ablation and
+# an experiment come last and hold only their deltas. `task` is typed: its fields and defaults
+# are the task's settings dataclass (ceer_envs/tasks/track_cfg.py, ceer_envs/tasks/stand.py).
 defaults:
-  - env: g1_stand
-  - reward: stand
+  - task: g1_stand
   - algo: ppo
   - _self_
   - stage: stand
   - ablation: none
+  - experiment: null
 
+env:
+  num_envs: 256
+  sim_threads: 0      # physics threads, 0: every core
 seed: 0
 max_iterations: 300
 run_name: default
@@ -17,16 +21,26 @@ resume: true
 run_dir: runs/${stage.name}/${run_name}
 # a checkpoint file to continue from when run_dir holds none (e.g. checkpoints/teacher/model.pt)
 resume_from: null
-# with resume_from: multiply the policy's action std by this at the start (< 1: a fine-tuning
-# run explores less); applied once, when the run folder is empty, never on a resume of the run
-resume_from_std_scale: 1.0
 torch_threads: 1    # torch threads while collecting rollouts (policy inference on small batches)
-symmetry: false    # true: PPO also learns from the left-right mirror of every sample (ceer_envs/mirror.py)
-learner_threads: 0  # torch threads for PPO's update, 0: every core (BENCHMARKS.md: split threads)
+learner_threads: 0  # torch threads for PPO's update, 0: every core
+symmetry: false     # true: PPO also learns from the left-right mirror of every sample
+# Settings that change along training: phases [{start: ITERATION, set: {...}}], each with the
+# settings in which iterations start.. (until the next phase) differ from the ones above, e.g.
+# {start: 0, set: {algo: {algorithm: {learning_rate: 1e-3}}}}. A phase may set task.* and
+# algo.algorithm.{learning_rate,schedule,entropy_coef}; average_saves: {first: IT, every: N}
+# starts a phase from the mean of the run's saves first, first+N, ..., start-1.
+schedule: []
+# ceer_rl.ship: the shipped file is the mean of the last `saves` saves, `every` iterations apart
+ship:
+  average_saves: 1
+  every: 50
 
 hydra:
   run:
     dir: ${run_dir}
+  sweep:
+    dir: runs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
   job:
     chdir: false
   output_subdir: .hydra

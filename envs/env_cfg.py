@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -85,3 +87,25 @@ class EnvCfg:
     """Add each observation term's noise (off for evaluation)."""
     push_decay: float = 0.9
     """Per-step decay of the logged push velocity (privileged observation)."""
+
+
+def dataclass_from_dict(cls: type, values: Any, where: str) -> Any:
+    """An instance of the dataclass ``cls`` from a (nested) mapping of its fields.
+
+    Nested dataclass fields are built the same way; a key that is not a field is an error
+    that names it (``where.key``). Values are passed as they are: the dataclasses check
+    their own ranges in ``__post_init__``."""
+    if isinstance(values, cls):
+        return values
+    if values is None:
+        return cls()
+    if not isinstance(values, Mapping):
+        raise TypeError(f"{where}: expected a mapping of {cls.__name__}'s fields, got {type(values).__name__}")
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    unknown = [k for k in values if k not in names]
+    if unknown:
+        raise ValueError(f"{where}.{unknown[0]}: not a field of {cls.__name__}; expected some of {names}")
+    kwargs = {k: dataclass_from_dict(hints[k], v, f"{where}.{k}") if dataclasses.is_dataclass(hints[k]) else v
+              for k, v in values.items()}
+    return cls(**kwargs)

@@ -3,36 +3,61 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
 
-from ceer_envs.env_cfg import EnvCfg
-from ceer_envs.tasks.stand import make_stand_cfg
+from ceer_envs.env_cfg import EnvCfg, dataclass_from_dict
+from ceer_envs.tasks.stand import StandTaskCfg, make_stand_cfg
 from ceer_envs.tasks.track import make_track_cfg
+from ceer_envs.tasks.track_cfg import TrackTaskCfg
 
-TASKS: dict[str, Callable[..., EnvCfg]] = {
-    "CEER/G1Stand-v0": make_stand_cfg,
-    "CEER/G1Track-v0": make_track_cfg,
+
+@dataclass(frozen=True)
+class TaskSpec:
+    factory: Callable[[Any], EnvCfg]
+    """``factory(settings) -> EnvCfg``."""
+    settings: type
+    """The task's typed settings (a dataclass; its defaults are the shipped recipe's)."""
+
+
+TASKS: dict[str, TaskSpec] = {
+    "CEER/G1Stand-v0": TaskSpec(make_stand_cfg, StandTaskCfg),
+    "CEER/G1Track-v0": TaskSpec(make_track_cfg, TrackTaskCfg),
 }
-"""Every registered task id and the factory of its config."""
+"""Every registered task id, the factory of its env config and its settings class."""
 
 _ENV_KWARGS = ("nthread", "seed", "obs_noise", "return_final_obs")
 
 
-def make_task_cfg(task_id: str, **task_kwargs: Any) -> EnvCfg:
+def task_spec(task_id: str) -> TaskSpec:
     if task_id not in TASKS:
         raise KeyError(f"unknown task {task_id!r}; registered: {sorted(TASKS)}")
-    return TASKS[task_id](**task_kwargs)
+    return TASKS[task_id]
 
 
-def make_vec_env(task_id: str, num_envs: int = 1, **kwargs: Any):
-    """Build the batched vector env of ``task_id``. Keys other than the env's own go to the factory."""
+def task_settings(task_id: str, task: Any = None, where: str = "task") -> Any:
+    """The typed settings of ``task_id`` from ``task``: an instance, a (nested) mapping of the
+    fields that differ from the defaults, or None for the defaults."""
+    return dataclass_from_dict(task_spec(task_id).settings, task, where)
+
+
+def make_task_cfg(task_id: str, task: Any = None) -> EnvCfg:
+    """The env config of ``task_id`` with settings ``task`` (see :func:`task_settings`)."""
+    return task_spec(task_id).factory(task_settings(task_id, task))
+
+
+def make_vec_env(task_id: str, num_envs: int = 1, task: Any = None, **kwargs: Any):
+    """Build the batched vector env of ``task_id``: ``task`` is its settings (instance or mapping);
+    the other keys are the env's own (``nthread``, ``seed``, ``obs_noise``, ``return_final_obs``)."""
     from ceer_envs.vector_env import CeerVectorEnv
 
     kwargs.pop("max_episode_steps", None)  # the task config owns the episode length
-    env_kwargs = {k: kwargs.pop(k) for k in _ENV_KWARGS if k in kwargs}
-    return CeerVectorEnv(make_task_cfg(task_id, **kwargs), num_envs=num_envs, **env_kwargs)
+    unknown = [k for k in kwargs if k not in _ENV_KWARGS]
+    if unknown:
+        raise TypeError(f"{task_id}: unknown argument(s) {unknown}; expected task=... or some of {list(_ENV_KWARGS)}")
+    return CeerVectorEnv(make_task_cfg(task_id, task), num_envs=num_envs, **kwargs)
 
 
 def make_single_env(task_id: str, **kwargs: Any):

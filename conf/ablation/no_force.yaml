@@ -1,6 +1,6 @@
 # @package _global_
 # Paper Table I "No-force RL": the same pipeline without external force disturbances.
-env:
-  task_kwargs:
-    forces: false
+task:
+  forces:
+    enabled: false
 run_name: no_force

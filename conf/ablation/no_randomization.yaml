@@ -1,7 +1,8 @@
 # @package _global_
 # Without domain randomisation and observation noise (for measuring their effect).
-env:
-  obs_noise: false
-  task_kwargs:
-    randomize: false
+task:
+  randomization:
+    enabled: false
+  observations:
+    noise: false
 run_name: no_randomization

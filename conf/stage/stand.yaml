@@ -1,8 +1,7 @@
 # @package _global_
 # Stage "stand": CEER/G1Stand-v0 (the foundation task)
 defaults:
-  - override /env: g1_stand
-  - override /reward: stand
+  - override /task: g1_stand
   - override /algo: ppo
 
 stage:

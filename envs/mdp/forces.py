@@ -33,9 +33,14 @@ POINT_NAMES = ("left_hand", "right_hand", "torso")
 MODES = ("none", "left", "right", "both", "partial")
 
 
-@dataclass(frozen=True)
+@dataclass
 class ForceCfg:
-    mode_probs: tuple[float, float, float, float, float] = (0.1, 0.2, 0.2, 0.25, 0.25)
+    """The springs' settings (the teacher's training values); ranges [low, high] are drawn
+    uniformly per episode and point."""
+
+    enabled: bool = True
+    """False: no spring forces (the impedance targets are then the references)."""
+    mode_probs: tuple[float, float, float, float, float] = (0.05, 0.15, 0.15, 0.15, 0.5)
     """Probability of each of MODES per episode; partial: each point (torso included) with p=0.5."""
     threshold_n: tuple[float, float] = (5.0, 15.0)
     """Stiffness k = threshold / threshold_dist_m, threshold drawn per episode and point."""
@@ -49,19 +54,24 @@ class ForceCfg:
     """Task-space stiffness Kp of (left hand, right hand, torso) in the impedance law."""
 
     def __post_init__(self) -> None:
+        where = "task.forces"
+        self.mode_probs = tuple(float(v) for v in self.mode_probs)
         p = np.asarray(self.mode_probs, dtype=float)
         if p.shape != (len(MODES),) or (p < 0).any() or not np.isclose(p.sum(), 1.0):
-            raise ValueError(f"force_mode_probs {list(self.mode_probs)}: expected {len(MODES)} non-negative "
+            raise ValueError(f"{where}.mode_probs: {list(self.mode_probs)}; expected {len(MODES)} non-negative "
                              f"probabilities of {'/'.join(MODES)} that sum to 1")
         for name in RANGE_FIELDS:
-            lo, hi = getattr(self, name)
-            if not 0.0 <= lo <= hi:
-                raise ValueError(f"force_cfg.{name}: {[lo, hi]}; expected a range [low, high] with 0 <= low <= high")
+            value = tuple(float(v) for v in getattr(self, name))
+            if len(value) != 2 or not 0.0 <= value[0] <= value[1]:
+                raise ValueError(f"{where}.{name}: {list(value)}; expected a range [low, high] with 0 <= low <= high")
+            setattr(self, name, value)
         for name in ("threshold_dist_m", "ramp_s"):
             if not getattr(self, name) > 0:
-                raise ValueError(f"force_cfg.{name}: {getattr(self, name)}; expected a positive number")
-        if min(self.impedance_kp_n_m) <= 0:
-            raise ValueError(f"force_cfg.impedance_kp_n_m: {list(self.impedance_kp_n_m)}; expected positive numbers")
+                raise ValueError(f"{where}.{name}: {getattr(self, name)}; expected a positive number")
+        self.impedance_kp_n_m = tuple(float(v) for v in self.impedance_kp_n_m)
+        if len(self.impedance_kp_n_m) != len(POINT_NAMES) or min(self.impedance_kp_n_m) <= 0:
+            raise ValueError(f"{where}.impedance_kp_n_m: {list(self.impedance_kp_n_m)}; expected "
+                             f"{len(POINT_NAMES)} positive numbers")
 
 
 RANGE_FIELDS = ("threshold_n", "cap_n", "drift_speed_m_s", "on_s", "off_s")
@@ -95,9 +105,9 @@ def smooth_ramp(t_on: np.ndarray, t_left: np.ndarray, ramp_s: float) -> np.ndarr
 class SpringForces(Component):
     """External spring forces and impedance targets of every world. Arrays (N, 3 points, ...)."""
 
-    def __init__(self, env: CeerVectorEnv, cfg: ForceCfg | None = None, enabled: bool = True) -> None:
+    def __init__(self, env: CeerVectorEnv, cfg: ForceCfg | None = None) -> None:
         self.cfg = cfg or ForceCfg()
-        self.enabled = enabled
+        self.enabled = self.cfg.enabled
         m = env.model
         self.site_ids = np.array([m.site(s).id for s in POINT_SITES])
         self.body_ids = m.site_bodyid[self.site_ids]
@@ -209,5 +219,5 @@ class SpringForces(Component):
         self.v_imp_w = self.v_ref_w + (self.force_w - self._prev_force_w) / (self.kp[:, None] * env.step_dt)
 
 
-def make_spring_forces(cfg: ForceCfg | None = None, enabled: bool = True):
-    return lambda env: SpringForces(env, cfg, enabled)
+def make_spring_forces(cfg: ForceCfg | None = None):
+    return lambda env: SpringForces(env, cfg)

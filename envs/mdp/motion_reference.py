@@ -26,6 +26,7 @@ from ceer_envs.motion.manifest import clip_paths, read_manifest
 from ceer_envs.motion.sources import library_dir
 
 if TYPE_CHECKING:
+    from ceer_envs.tasks.track_cfg import MotionCfg
     from ceer_envs.vector_env import CeerVectorEnv
 
 
@@ -51,7 +52,7 @@ def load_library(motions: list[str] | None, split: str | None, manifest: str | N
     either (e.g. ``ceer-motions generate --stoops``'s folder, which no manifest lists); a
     relative path that does not exist is taken in the library cache (``procedural_stoop``).
     ``group_shares``: fixed shares of the episode starts for clip folders (``{"omomo": 0.05}``)."""
-    extra = [_existing_path(m, "extra_motions") for m in extra_motions or ()]
+    extra = [_existing_path(m, "task.motion.extra_motions") for m in extra_motions or ()]
     if motions:
         return MotionLibrary.from_paths([Path(m).expanduser() for m in motions] + extra, mirrored=mirrored,
                                         bin_s=bin_s, uniform_ratio=uniform_ratio, group_shares=group_shares)
@@ -205,6 +206,11 @@ def anchored_targets(robot_qpos: np.ndarray, fr: MotionFrame) -> tuple[np.ndarra
     return (pos, math_np.quat_mul(dq, fr.body_quat_w), math_np.quat_rotate(dq, fr.body_lin_vel_w),
             math_np.quat_rotate(dq, fr.body_ang_vel_w))
 
-def make_motion_reference(**params):
-    """Component factory for EnvCfg.components: ``f(env)``."""
-    return lambda env: MotionReference(env, **params)
+def make_motion_reference(cfg: MotionCfg):
+    """Component factory for EnvCfg.components: ``f(env)``, from the task's motion settings."""
+    return lambda env: MotionReference(
+        env, motions=cfg.motions, split=cfg.split, manifest=cfg.manifest, bin_s=cfg.bin_s,
+        skip_categories=tuple(cfg.skip_categories), mirrored=cfg.mirrored,
+        failure_terms=None if cfg.bin_failures is None else tuple(cfg.bin_failures),
+        uniform_ratio=cfg.bin_uniform_ratio, extra_motions=cfg.extra_motions,
+        group_shares=dict(cfg.bin_group_shares) or None)

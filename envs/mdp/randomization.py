@@ -20,8 +20,10 @@ if TYPE_CHECKING:
     from ceer_envs.vector_env import CeerVectorEnv
 
 
-@dataclass(frozen=True)
+@dataclass
 class RandomizationCfg:
+    enabled: bool = True
+    """False: the nominal model, no joint offsets, no action delay."""
     friction_scale: tuple[float, float] = (0.5, 1.25)
     mass_scale: tuple[float, float] = (0.9, 1.1)
     torso_com_offset_m: float = 0.03

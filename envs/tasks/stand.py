@@ -2,26 +2,52 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 from ceer_envs import mirror as mir
 from ceer_envs.env_cfg import EnvCfg, IntervalEvent
 from ceer_envs.mdp import events
 from ceer_envs.mdp import observations as obs
 from ceer_envs.mdp import rewards as rew
 from ceer_envs.mdp import terminations as term
-from ceer_envs.tasks.common import proprio_group
-from ceer_envs.terms import ObsTerm, Term, TerminationTerm
+from ceer_envs.tasks.common import ObservationsCfg, PushCfg, proprio_group
+from ceer_envs.terms import ObsTerm, Term, TerminationTerm, with_weights
 
 STAND_ROOT_HEIGHT_M = 0.75
 
 
-def make_stand_cfg(
-    push_speed_m_s: float = 0.5,
-    push_interval_s: tuple[float, float] = (3.0, 6.0),
-    joint_pos_history: int = 3,
-    action_history: int = 2,
-) -> EnvCfg:
-    """The standing task. Push pushes the pelvis by up to ``push_speed_m_s`` in x and y."""
-    proprio = proprio_group(joint_pos_history, action_history)
+@dataclass
+class StandRewardsCfg:
+    """Weight of each reward term (``r = sum w_k f_k dt``; 0 switches a term off)."""
+
+    alive: float = 2.0
+    upright: float = 1.0
+    root_height: float = 1.0
+    default_pose: float = 0.5
+    root_lin_vel_xy: float = -0.2
+    root_ang_vel: float = -0.05
+    joint_vel: float = -1.0e-3
+    action_rate: float = -0.01
+    torque: float = -1.0e-5
+    joint_limit: float = -1.0
+    termination: float = -50.0
+
+    def weights(self) -> dict[str, float]:
+        return {k: float(v) for k, v in vars(self).items()}
+
+
+@dataclass
+class StandTaskCfg:
+    pushes: PushCfg = field(default_factory=lambda: PushCfg(interval_s=(3.0, 6.0)))
+    rewards: StandRewardsCfg = field(default_factory=StandRewardsCfg)
+    observations: ObservationsCfg = field(default_factory=ObservationsCfg)
+    episode_length_s: float = 20.0
+
+
+def make_stand_cfg(cfg: StandTaskCfg | None = None) -> EnvCfg:
+    """The standing task: hold the default pose while kicks push the pelvis in x and y."""
+    cfg = cfg or StandTaskCfg()
+    proprio = proprio_group(cfg.observations.joint_pos_history, cfg.observations.action_history)
     privileged = {
         "root_lin_vel_b": ObsTerm(obs.root_lin_vel_b, mirror=mir.vectors),
         "root_height": ObsTerm(obs.root_height, mirror=mir.identity),
@@ -42,6 +68,7 @@ def make_stand_cfg(
         "joint_limit": Term(rew.joint_limit_l1, weight=-1.0),
         "termination": Term(rew.terminated, weight=-50.0),
     }
+    rewards = with_weights(rewards, cfg.rewards.weights(), where="task.rewards")
     terminations = {
         "time_out": TerminationTerm(term.time_out, time_out=True),
         "fell": TerminationTerm(term.root_height_below, params={"min_height_m": 0.45}),
@@ -52,5 +79,8 @@ def make_stand_cfg(
         rewards=rewards,
         terminations=terminations,
         reset=Term(events.reset_default_pose, params={"joint_pos_noise_rad": 0.1, "root_vel_noise": 0.1}),
-        events={events.PUSH_EVENT: IntervalEvent(events.push_root, push_interval_s, {"max_speed_xy": push_speed_m_s})},
+        events={events.PUSH_EVENT: IntervalEvent(events.push_root, cfg.pushes.interval_s,
+                                                 {"max_speed_xy": cfg.pushes.speed_m_s})},
+        episode_length_s=cfg.episode_length_s,
+        obs_noise=cfg.observations.noise,
     )

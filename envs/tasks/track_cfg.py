@@ -1,0 +1,133 @@
+"""Typed settings of ``CEER/G1Track-v0``: one nested dataclass per concern.
+
+Every default is written once, here, and is the value the shipped teacher was last trained
+with. The training entry point registers these classes as Hydra structured configs, so an
+unknown field or a value of the wrong type fails when the config is composed, naming the
+field; value ranges are checked when the dataclasses are built (``__post_init__``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ceer_envs.mdp.forces import POINT_NAMES, ForceCfg
+from ceer_envs.mdp.randomization import RandomizationCfg
+from ceer_envs.motion.library import DEFAULT_UNIFORM_RATIO
+from ceer_envs.tasks.common import ObservationsCfg, PushCfg
+
+FALL_TERMS = ("anchor_height", "anchor_orientation")
+"""The one definition of a fall: the episode ended because the pelvis height or tilt left the
+reference's (or, outside any term, the simulation went unstable)."""
+
+SHIPPED_EXTRA_MOTIONS = ("procedural_stoop", "procedural_more")
+"""Clip folders outside the manifest that the teacher trains on (``make assets`` builds them)."""
+
+
+@dataclass
+class MotionCfg:
+    """Which clips the references come from, and where episodes start in them."""
+
+    motions: list[str] | None = None
+    """Clip files or folders; None: the manifest's floor clips of ``split``."""
+    extra_motions: list[str] = field(default_factory=lambda: list(SHIPPED_EXTRA_MOTIONS))
+    """Files or folders added to those; a relative name missing here is taken in the library
+    cache (``$CEER_CACHE_DIR/motions``)."""
+    split: str | None = "train"
+    manifest: str | None = None
+    """Motion manifest (None: ``motion_data/manifest.yaml``)."""
+    skip_categories: list[str] = field(default_factory=lambda: ["Recovery"])
+    """Manifest categories left out (the fall-and-get-up clip lies on the floor)."""
+    mirrored: bool = False
+    """Add each clip's left-right mirror image."""
+    bin_s: float = 1.0
+    """Length of the adaptive sampling bins (s)."""
+    bin_uniform_ratio: float = DEFAULT_UNIFORM_RATIO
+    """Share of episodes started in a uniformly drawn bin; the rest follow the bins' failure rates."""
+    bin_group_shares: dict[str, float] = field(default_factory=dict)
+    """Fixed shares of the episode starts for clip folders, e.g. ``{omomo: 0.05}``."""
+    bin_failures: list[str] | None = field(default_factory=lambda: list(FALL_TERMS))
+    """Termination terms whose episodes count as failures for the bins (None: every failure
+    termination); an unstable simulation always counts."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.bin_uniform_ratio <= 1.0:
+            raise ValueError(f"task.motion.bin_uniform_ratio: {self.bin_uniform_ratio}; expected a share in [0, 1]")
+        if not self.bin_s > 0:
+            raise ValueError(f"task.motion.bin_s: {self.bin_s}; expected a positive length (s)")
+
+
+@dataclass
+class TrackRewardsCfg:
+    """Weight of each reward term (``r = sum w_k f_k dt``; 0 switches a term off)."""
+
+    ee_impedance: float = 1.0
+    force_excess: float = -0.05
+    force_excess_points: list[str] = field(default_factory=lambda: ["left_hand", "right_hand"])
+    """Push points whose spring force beyond 20 N ``force_excess`` penalises."""
+    torso_support: float = 4.0
+    """Torso over the feet as the impedance law says (x_ref + F/Kp relative to the stance)."""
+    body_pos: float = 1.0
+    body_rot: float = 1.0
+    body_lin_vel: float = 1.0
+    body_ang_vel: float = 1.0
+    anchor_pos: float = 0.5
+    anchor_rot: float = 0.5
+    joint_pos: float = 0.5
+    foot_contact: float = 0.2
+    foot_slip: float = -0.2
+    action_rate: float = -0.05
+    joint_limit: float = -5.0
+    torque: float = -1.0e-5
+    undesired_contacts: float = -0.1
+    alive: float = 0.5
+    termination: float = -20.0
+    fall: float = -500.0
+    """Extra penalty when an episode ends by a fall, on top of ``termination``."""
+
+    def __post_init__(self) -> None:
+        unknown = [p for p in self.force_excess_points if p not in POINT_NAMES]
+        if unknown or not self.force_excess_points:
+            raise ValueError(f"task.rewards.force_excess_points: {list(self.force_excess_points)}; expected a "
+                             f"non-empty list of {', '.join(POINT_NAMES)}")
+
+    def weights(self) -> dict[str, float]:
+        """The term weights by name (every field but the term parameters)."""
+        return {k: float(v) for k, v in vars(self).items() if k != "force_excess_points"}
+
+
+@dataclass
+class TrackTerminationsCfg:
+    """When an episode ends early. The pelvis terms define a fall (``FALL_TERMS``)."""
+
+    anchor_height_max_m: float = 0.25
+    anchor_orientation_max_gz: float = 0.8
+    """Largest difference of the projected gravity's z between the robot's and the reference's pelvis."""
+    tracking_error: bool = True
+    """Also end when a foot or hand strays (training's early termination; evaluation turns it off)."""
+    foot_height_max_m: float = 0.25
+    ee_deviation_max_m: float = 0.4
+
+
+@dataclass
+class TrackTaskCfg:
+    """Everything that defines the tracking task."""
+
+    motion: MotionCfg = field(default_factory=MotionCfg)
+    forces: ForceCfg = field(default_factory=ForceCfg)
+    pushes: PushCfg = field(default_factory=PushCfg)
+    rewards: TrackRewardsCfg = field(default_factory=TrackRewardsCfg)
+    terminations: TrackTerminationsCfg = field(default_factory=TrackTerminationsCfg)
+    randomization: RandomizationCfg = field(default_factory=RandomizationCfg)
+    observations: ObservationsCfg = field(default_factory=ObservationsCfg)
+    episode_length_s: float = 10.0
+
+    def __post_init__(self) -> None:
+        if not self.episode_length_s > 0:
+            raise ValueError(f"task.episode_length_s: {self.episode_length_s}; expected a positive length (s)")
+        failures = self.motion.bin_failures
+        if failures is not None:
+            allowed = [*FALL_TERMS, *(("foot_height", "ee_deviation") if self.terminations.tracking_error else ())]
+            unknown = [k for k in failures if k not in allowed]
+            if unknown:
+                raise ValueError(f"task.motion.bin_failures: {unknown} are not failure terminations of this task; "
+                                 f"expected some of {allowed}")
