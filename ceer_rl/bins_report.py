@@ -1,10 +1,9 @@
 """Where a tracking run starts its episodes: the adaptive bins kept in a checkpoint.
 
-``ceer-eval bins --policy PATH [--top N] [--out DIR]`` reads the motion library's bin failure
-rates from a checkpoint's ``env_state`` and the run's ``bin_uniform_ratio`` and
-``bin_group_shares`` from the ``config.yaml`` beside it, and reports which clips take the
-episodes: the share of episodes that start in each clip, and how much of them go to bins
-that (nearly) always fail.
+``ceer-eval bins --policy PATH [--top N] [--out DIR]`` reads the motion library's bins from a
+checkpoint's env state and the run's sampling settings (``task.motion``) from the
+``config.yaml`` beside it, and reports which clips take the episodes: the share of episodes that
+start in each clip, and how much of them go to bins that (nearly) always fail.
 """
 
 from __future__ import annotations
@@ -12,46 +11,30 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import torch
-from omegaconf import OmegaConf
 
-from ceer_envs.motion.library import DEFAULT_UNIFORM_RATIO, bin_group_index, group_share_indices, start_probabilities
+from ceer_envs.tasks.track_eval import adaptive_bins
+from ceer_rl.config import task_of
+from ceer_rl.eval import load_tracking_run
+from ceer_rl.rsl_adapter import checkpoint_env_state, checkpoint_iteration, load_checkpoint
 
 ALWAYS_FAILING = 0.9  # a bin whose failure rate is at least this "always fails"
 
 
-def bins_report(checkpoint: Path, config: Path, top: int = 10) -> dict:
-    """The sampling summary of ``checkpoint``'s bins under ``config``'s uniform ratio."""
-    state = torch.load(checkpoint, map_location="cpu", weights_only=False)
-    try:
-        lib = state["env_state"]["motion"]["library"]
-    except (KeyError, TypeError):
-        raise ValueError(f"{checkpoint}: no env_state.motion.library (a checkpoint of a tracking run, "
-                         "written since checkpoints keep the adaptive bins, is needed)") from None
-    names, counts = list(lib["clip_names"]), np.asarray(lib["clip_bins"], int)
-    rate = np.asarray(lib["bin_failure_rate"], float)
-    if counts.sum() != len(rate) or len(names) != len(counts):
-        raise ValueError(f"{checkpoint}: env_state has {len(names)} clips with {counts.sum()} bins "
-                         f"but {len(rate)} failure rates")
-    cfg = OmegaConf.load(config)
-    # configs written before the option: the library's default
-    ratio = float(OmegaConf.select(cfg, "env.task_kwargs.bin_uniform_ratio", default=DEFAULT_UNIFORM_RATIO))
-    clip_of_bin = np.repeat(np.arange(len(names)), counts)
-    shares = OmegaConf.select(cfg, "env.task_kwargs.bin_group_shares", default=None)
-    shares = OmegaConf.to_container(shares) if shares else {}
-    if shares and len(lib.get("clip_groups", ())) != len(names):
-        raise ValueError(f"{checkpoint}: {config} sets env.task_kwargs.bin_group_shares but env_state has no "
-                         "clip_groups for its clips (a checkpoint written since they are kept is needed)")
-    group_names, bin_group = bin_group_index(lib["clip_groups"], clip_of_bin) if shares else ([], None)
-    p = start_probabilities(rate, ratio, bin_group, group_share_indices(
-        shares, group_names, field=f"{config}: env.task_kwargs.bin_group_shares"))
+def bins_report(policy: Path, top: int = 10) -> dict:
+    """The sampling summary of the bins of the checkpoint ``policy`` under its run's settings."""
+    ckpt, cfg = load_tracking_run(policy)
+    state = load_checkpoint(ckpt)
+    motion = task_of(cfg).motion
+    bins = adaptive_bins(checkpoint_env_state(state) or {}, motion, where=str(ckpt))
+    names, p, rate, clip_of_bin = bins.clip_names, bins.start_probability, bins.failure_rate, bins.clip_of_bin
+    counts = np.bincount(clip_of_bin, minlength=len(names))
     share = np.bincount(clip_of_bin, weights=p, minlength=len(names))
     mean_rate = np.bincount(clip_of_bin, weights=rate, minlength=len(names)) / counts
     failing = rate >= ALWAYS_FAILING
     order = np.argsort(-share, kind="stable")[:top]
     return {
-        "checkpoint": str(checkpoint), "iteration": int(state.get("iter", -1)), "uniform_ratio": ratio,
-        "group_shares": shares,
+        "checkpoint": str(ckpt), "iteration": checkpoint_iteration(state), "uniform_ratio": motion.bin_uniform_ratio,
+        "group_shares": dict(motion.bin_group_shares),
         "bins": int(len(rate)), "clips": len(names),
         "always_failing_bins": int(failing.sum()), "always_failing_share": float(p[failing].sum()),
         "top_clips": [{"clip": names[i], "bins": int(counts[i]), "mean_failure_rate": float(mean_rate[i]),

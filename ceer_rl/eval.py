@@ -32,41 +32,23 @@ Prints a markdown table; writes ``DIR/results.json`` atomically.
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
-import torch
-from omegaconf import OmegaConf
+from omegaconf import DictConfig
 
-from ceer_envs import math_np
-from ceer_envs.mdp import state
-from ceer_envs.mdp.events import PUSH_EVENT
+from ceer_envs.atomic import write_json_atomic
 from ceer_envs.mdp.motion_reference import default_manifest
 from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
-from ceer_envs.tasks.track import DEFAULT_PUSH_INTERVAL_S, DEFAULT_PUSH_SPEED_M_S
-from ceer_rl.config import make_env, runner_cfg
+from ceer_envs.tasks import track_eval as te
+from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of
 from ceer_rl.metrics import FALL_WINDOW_S, SPRING_CAUSE_N, EpisodeTrace, summarize, wilson_interval
-from ceer_rl.rsl_adapter import RslVecEnv, latest_checkpoint, load_policy
+from ceer_rl.rsl_adapter import latest_checkpoint, load_policy
 
-FAILURE_TERMS_EXCLUDED = ("time_out", "motion_end")
-PUSH_MODES = ("off", "default", "springs", "kicks")
-"""``--pushes``: off: neither disturbance; default: the spring forces at the hands and
-torso and the pelvis kicks of training; springs / kicks: only one of the two (which one fells it)."""
-
-
-def end_reasons(env) -> np.ndarray:
-    """(N,) why each world's episode would end at the last step: the first failure termination in
-    the task's order, ``unstable``, or ``clip_end`` (no failure: the clip's end or still running)."""
-    reason = np.full(env.num_envs, "clip_end", dtype=object)
-    for name, mask in reversed(env.terminations.masks.items()):
-        if name not in FAILURE_TERMS_EXCLUDED:
-            reason[mask] = name
-    reason[env.unstable] = "unstable"
-    return reason
+TRACKING_TASK = "CEER/G1Track-v0"
+PUSH_MODES = te.PUSH_MODES
 
 
 def resolve_policy(path: Path) -> tuple[Path, Path]:
@@ -87,82 +69,63 @@ def resolve_policy(path: Path) -> tuple[Path, Path]:
     return ckpt, config
 
 
-def evaluation_config(cfg, motions: list[Path], pushes: str = "default", source: Path | str = "config"):
-    """The run's config ``cfg`` made into the evaluation's (modified in place and returned):
-    the clips ``motions`` in full, no randomisation or observation noise, only falls end an
-    episode early, and the disturbances of ``pushes`` (see PUSH_MODES)."""
-    if cfg.stage.task != "CEER/G1Track-v0":
-        raise ValueError(f"{source}: stage.task is {cfg.stage.task}; `ceer-eval tracking` needs CEER/G1Track-v0")
-    if pushes not in PUSH_MODES:
-        raise ValueError(f"--pushes {pushes}: expected one of {', '.join(PUSH_MODES)}")
-    tk = cfg.env.task_kwargs
-    tk.motions = [str(m) for m in motions]
-    tk.extra_motions = None
-    tk.split = None
-    tk.randomize = False
-    tk.forces = pushes in ("default", "springs")
-    tk.force_mode_probs = None  # the default force modes, whatever the policy trained with
-    tk.force_cfg = None  # the default springs too
-    tk.push_speed_m_s = DEFAULT_PUSH_SPEED_M_S if pushes in ("default", "kicks") else 0.0
-    tk.push_interval_s = list(DEFAULT_PUSH_INTERVAL_S)
-    tk.episode_length_s = 1e6  # the clip's end ends an episode
-    tk.terminate_on_tracking_error = False  # only falls (and the clip's end) end an episode
-    tk.bin_failures = None  # the playlist plays clips in turn: no adaptive bins
-    tk.bin_group_shares = None  # (nor shares of them; the evaluated clips' folders may differ)
-    tk.mirrored_clips = False  # the clips asked for, as they are
-    cfg.env.obs_noise = False
-    return cfg
+def load_tracking_run(policy: Path) -> tuple[Path, DictConfig]:
+    """(checkpoint, run config) of a policy of the tracking task."""
+    ckpt, config_path = resolve_policy(policy)
+    cfg = load_run_config(config_path)
+    if cfg.stage.task != TRACKING_TASK:
+        raise ValueError(f"{config_path}: stage.task is {cfg.stage.task}; `ceer-eval` needs {TRACKING_TASK}")
+    return ckpt, cfg
+
+
+def make_eval_env(cfg: DictConfig, motions: list[Path], pushes: str, num_envs: int, seed: int):
+    """The evaluation variant of the run's task on ``motions`` (``ceer_envs.tasks.track_eval``)."""
+    return make_env(cfg, num_envs=num_envs, seed=seed, task=te.evaluation_task(task_of(cfg), motions, pushes))
 
 
 def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default", episodes: int = 20,
                       seed: int = 0, num_envs: int = 16) -> dict:
-    ckpt, config_path = resolve_policy(policy)
-    cfg = evaluation_config(OmegaConf.load(config_path), motions, pushes, source=config_path)
+    if pushes not in PUSH_MODES:
+        raise ValueError(f"--pushes {pushes}: expected one of {', '.join(PUSH_MODES)}")
+    ckpt, cfg = load_tracking_run(policy)
     n = max(1, min(num_envs, episodes))
-    env = make_env(cfg, num_envs=n, seed=seed)
-    motion, forces = env.components["motion"], env.components["forces"]
-    lib = motion.library
-    motion.set_playlist([i % lib.num_clips for i in range(episodes)])
+    env = make_eval_env(cfg, motions, pushes, n, seed)
+    names = te.clip_names(env)
+    te.play_clips(env, [i % len(names) for i in range(episodes)])
     env.reset(seed=seed)
     act = load_policy(ckpt, env, runner_cfg(cfg))
-    rsl = RslVecEnv(env)
 
-    traces = [EpisodeTrace(clip=lib.names[i % lib.num_clips], dt=env.step_dt) for i in range(episodes)]
-    wrist = np.array([env.model.body(f"{s}_wrist_yaw_link").id for s in ("left", "right")])
-    kicked = env.events_fired.get(PUSH_EVENT, np.zeros(n, dtype=bool))
+    traces = [EpisodeTrace(clip=names[i % len(names)], dt=env.step_dt) for i in range(episodes)]
     done_episodes = 0
     t0 = time.perf_counter()
-    obs = rsl.get_observations()
     while done_episodes < episodes:
-        with torch.inference_mode():
-            actions = act(obs)
-        live = motion.episode_ids.copy()
-        obs, _, _, _ = rsl.step(actions)
-        finished = env.terminated | env.truncated
-        reason = end_reasons(env)
-        failed = reason != "clip_end"
-        pelvis_off_m = state.root_pos_w(env)[:, 2] - motion.body_pos_target_w[:, 0, 2]
+        live = te.episode_ids(env)
+        env.step_inplace(act(env.observations()))
+        finished = te.episode_ended(env)
+        reason = te.end_reasons(env)
+        fell = te.is_fall(reason)
+        r = te.readout(env)
+        pos_err, rot_err = r.hand_pos_err_m, r.hand_rot_err_rad
+        pelvis_off_m = r.pelvis_height_m - r.ref_pelvis_height_m
         for w in range(n):
             e = live[w]
             if e < 0:
                 continue
             tr = traces[e]
             if finished[w]:
-                tr.fell = bool(failed[w])
+                tr.fell = bool(fell[w])
                 tr.end = str(reason[w])
                 done_episodes += 1
                 continue
-            if kicked[w]:
+            if r.kicked[w]:
                 tr.kick_frames.append(len(tr.ee_pos_err_m))
-            tr.force_xy_n.append(np.linalg.norm(forces.force_w[w, :, :2], axis=-1))
-            hand = forces.point_pos_w(env)[w, :2]
-            tr.ee_pos_w.append(hand.copy())
-            tr.ee_pos_err_m.append(np.linalg.norm(hand - forces.x_imp_w[w, :2], axis=-1))
-            rel = math_np.quat_mul(math_np.quat_conj(env.sim.xquat[w, wrist]), motion.body_quat_target_w[w, wrist - 1])
-            tr.ee_rot_err_rad.append(np.linalg.norm(math_np.quat_to_rotvec(rel), axis=-1))
-            tr.joint_err_rad.append(state.joint_pos(env)[w] - motion.frame.joint_pos[w])
+            tr.force_xy_n.append(np.linalg.norm(r.spring_force_w[w, :, :2], axis=-1))
+            tr.ee_pos_w.append(r.hand_pos_w[w])
+            tr.ee_pos_err_m.append(pos_err[w])
+            tr.ee_rot_err_rad.append(rot_err[w])
+            tr.joint_err_rad.append(r.joint_pos_rad[w] - r.ref_joint_pos_rad[w])
             tr.pelvis_height_off_m.append(float(pelvis_off_m[w]))
-        if (motion.episode_ids < 0).all() and done_episodes < episodes:
+        if (te.episode_ids(env) < 0).all() and done_episodes < episodes:
             break  # cannot happen: every live episode ends by its clip's end
     wall = time.perf_counter() - t0
     traces = [t for t in traces if t.ee_pos_err_m]
@@ -215,13 +178,6 @@ def markdown_table(result: dict) -> str:
     return "\n".join(lines)
 
 
-def write_json_atomic(obj: dict, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(obj, indent=1))
-    os.replace(tmp, path)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="ceer-eval", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -253,6 +209,8 @@ def main(argv: list[str] | None = None) -> int:
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--out", type=Path, default=None, help="also write DIR/pull.json")
     args = parser.parse_args(argv)
+    import torch
+
     torch.set_num_threads(1)
     if args.cmd == "bins":
         return _bins_main(args)
@@ -273,7 +231,7 @@ def _report(compute, fmt, json_path: Path | None) -> int:
         return 1
     print(fmt(result))
     if json_path is not None:
-        write_json_atomic(result, json_path)
+        write_json_atomic(json_path, result)
         print(f"\nwrote {json_path}")
     return 0
 
@@ -294,8 +252,7 @@ def _bins_main(args) -> int:
     from ceer_rl.bins_report import bins_report, format_report
 
     def compute():
-        ckpt, config = resolve_policy(args.policy)
-        return bins_report(ckpt, config, top=args.top)
+        return bins_report(args.policy, top=args.top)
 
     return _report(compute, format_report, None if args.out is None else args.out / "bins.json")
 

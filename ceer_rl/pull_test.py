@@ -14,15 +14,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import torch
-from omegaconf import OmegaConf
 
-from ceer_envs import math_np
-from ceer_envs.mdp import state
 from ceer_envs.mdp.forces import POINT_NAMES
-from ceer_rl.config import make_env, runner_cfg
-from ceer_rl.eval import end_reasons, evaluation_config, resolve_policy
-from ceer_rl.rsl_adapter import RslVecEnv, load_policy
+from ceer_envs.tasks import track_eval as te
+from ceer_rl.config import runner_cfg
+from ceer_rl.eval import load_tracking_run, make_eval_env
+from ceer_rl.rsl_adapter import load_policy
 
 
 def pull_forces_w(yaw: np.ndarray, angle_rad: np.ndarray, force_n: float, point: int) -> np.ndarray:
@@ -40,34 +37,27 @@ def pull_test(policy: Path, clip: Path, point: str = "torso", force_n: float = 2
     if not (force_n >= 0.0 and 0.0 <= on_s < off_s and directions >= 1 and per_direction >= 1):
         raise ValueError(f"pull: need force_n >= 0, 0 <= on_s < off_s, directions >= 1 and per_direction >= 1; got "
                          f"{force_n}, {on_s}, {off_s}, {directions}, {per_direction}")
-    ckpt, config_path = resolve_policy(policy)
-    cfg = evaluation_config(OmegaConf.load(config_path), [Path(clip)], "off", source=config_path)
+    ckpt, cfg = load_tracking_run(policy)
     n = directions * per_direction
-    env = make_env(cfg, num_envs=n, seed=seed)
-    motion, forces = env.components["motion"], env.components["forces"]
-    motion.set_playlist([0] * n)
+    env = make_eval_env(cfg, [Path(clip)], "off", n, seed)
+    te.play_clips(env, [0] * n)
     env.reset(seed=seed)
     act = load_policy(ckpt, env, runner_cfg(cfg))
-    rsl = RslVecEnv(env)
     angle = np.repeat(np.arange(directions) * 2.0 * np.pi / directions, per_direction)
     p = POINT_NAMES.index(point)
     fell = np.zeros(n, dtype=bool)
     done = np.zeros(n, dtype=bool)
     step = 0  # every episode starts together, at the clip's start
     fall_time = np.full(n, np.nan)
-    obs = rsl.get_observations()
     while not done.all():
         t = step * env.step_dt
         on = (t >= on_s) & (t < off_s) & ~done
-        yaw = math_np.yaw_from_quat(state.root_quat_w(env))
-        forces.probe_force_w = pull_forces_w(yaw, angle, force_n, p) * on[:, None, None]
-        with torch.inference_mode():
-            actions = act(obs)
-        live = motion.episode_ids >= 0
-        obs, _, _, _ = rsl.step(actions)
-        failed = end_reasons(env) != "clip_end"
+        te.set_probe_force(env, pull_forces_w(te.readout(env).heading_yaw_rad, angle, force_n, p) * on[:, None, None])
+        live = te.episode_ids(env) >= 0
+        env.step_inplace(act(env.observations()))
+        failed = te.is_fall(te.end_reasons(env))
         step += 1
-        ended = (env.terminated | env.truncated) & live & ~done
+        ended = te.episode_ended(env) & live & ~done
         fall_time[ended & failed] = step * env.step_dt
         fell |= ended & failed
         done |= ended | ~live

@@ -55,7 +55,7 @@ def train(cfg: DictConfig) -> Path:
     phase_cfg = sched.config_at(cfg, phase)
     t0 = time.perf_counter()
     env = make_env(cfg, task=task_of(phase_cfg), seed=_env_seed(cfg, phase))
-    print(f"[ceer-train] {cfg.stage.task}: {env.num_envs} worlds on {env.sim.nthread} sim threads, "
+    print(f"[ceer-train] {cfg.stage.task}: {env.num_envs} worlds on {env.sim_threads} sim threads, "
           f"step {env.step_dt * 1000:.0f} ms, episode {env.max_episode_length} steps "
           f"(built in {time.perf_counter() - t0:.1f} s)", flush=True)
     runner = make_runner(env, runner_cfg(phase_cfg), log_dir=run_dir, learner_threads=int(cfg.learner_threads))

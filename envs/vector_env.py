@@ -188,6 +188,18 @@ class CeerVectorEnv(VectorEnv):
             if name in self.components:
                 self.components[name].load_state_dict(st)
 
+    @property
+    def sim_threads(self) -> int:
+        """Native threads stepping the worlds."""
+        return self.sim.nthread
+
+    def observation_layout(self) -> dict[str, list[dict[str, Any]]]:
+        """Each observation group's terms in order: name, first and last index (exclusive) in the
+        group's vector, values per step, steps of history (newest first) and scale."""
+        return {g: [{"term": t, "start": grp.slices[t].start, "stop": grp.slices[t].stop, "width": grp.widths[t],
+                     "history": term.history, "scale": term.scale} for t, term in grp.terms.items()]
+                for g, grp in self.obs_groups.items()}
+
     def observations(self) -> dict[str, np.ndarray]:
         """The live observation buffers (no copy)."""
         return {g: grp.buffer for g, grp in self.obs_groups.items()}
