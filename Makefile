@@ -15,12 +15,12 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q --disable-pip-version-check -e '.[dev,render]'
 	touch $(STAMP)
 
-# the G1 model and the motion library (pinned G1 clips, retargeted human clips,
-# 30 min of procedural clips), cached in $$CEER_CACHE_DIR (default ~/.cache/ceer)
+# the G1 model and the motion library (pinned G1 clips, retargeted human clips, the
+# procedural folders of motion_data/generated.yaml), cached in $$CEER_CACHE_DIR (default ~/.cache/ceer)
 assets: install
 	$(VENV)/bin/ceer-assets fetch
 	$(VENV)/bin/ceer-motions fetch
-	$(VENV)/bin/ceer-motions generate --minutes 30
+	$(VENV)/bin/ceer-motions generate-all
 
 test: assets
 	$(PY) -m pytest -q
@@ -31,6 +31,7 @@ test-slow: assets
 train: assets
 	$(VENV)/bin/ceer-train $(ARGS)
 
+# the shipped teacher's recipe from scratch (17,251 iterations; resumable: run it again)
 train-teacher: assets
 	$(VENV)/bin/ceer-train stage=teacher $(ARGS)
 

@@ -4,12 +4,10 @@
 writes ``DIR/model_<last>.pt``: the actor's and the critic's floating-point tensors (weights,
 observation normaliser, action std) averaged over the saves ``first, first + every, ..., last``
 (of every run named, each save weighing the same), everything else (integer counters,
-optimizer, adaptive bins, ``iter``) from the first run's last save, ``averaged_from`` listing
-the iterations and ``averaged_runs`` the run of each. The first run's ``config.yaml`` is copied
-beside it, so ``ceer-eval tracking --policy DIR`` evaluates the average like any run. A
-fine-tuning run at a small fixed learning rate wanders around one solution from save to save;
-the average sits nearer its middle (BENCHMARKS.md, tenth session). Several runs fine-tuned from
-one checkpoint can be averaged too (a "model soup"); their networks must have one layout.
+optimizer, adaptive bins, iteration) from the first run's last save. The first run's
+``config.yaml`` is copied beside it, so ``ceer-eval tracking --policy DIR`` evaluates the
+average like any run. ``ceer_rl.ship`` makes the shipped file this way when the recipe's
+``ship.average_saves`` is above 1.
 """
 
 from __future__ import annotations
@@ -18,12 +16,8 @@ import argparse
 import sys
 from pathlib import Path
 
-import torch
-
-from ceer_rl.rsl_adapter import atomic_torch_save
-from ceer_rl.ship import copy_atomic
-
-AVERAGED_NETWORKS = ("actor_state_dict", "critic_state_dict")
+from ceer_envs.atomic import copy_atomic
+from ceer_rl.rsl_adapter import atomic_torch_save, average_checkpoints
 
 
 def save_paths(run: Path, first: int, last: int, every: int) -> list[Path]:
@@ -39,27 +33,6 @@ def save_paths(run: Path, first: int, last: int, every: int) -> list[Path]:
     return paths
 
 
-def average_checkpoints(paths: list[Path], base: int = -1) -> dict:
-    """The checkpoint ``paths[base]`` (default: the last) with its networks' float tensors
-    averaged over all of ``paths``."""
-    checkpoints = [torch.load(p, map_location="cpu", weights_only=False) for p in paths]
-    out = dict(checkpoints[base])
-    for net in AVERAGED_NETWORKS:
-        if net not in out:
-            raise ValueError(f"{paths[base]}: no {net} (a checkpoint of `ceer-train` is needed)")
-        ref = out[net]
-        for p, ck in zip(paths, checkpoints, strict=True):
-            sd = ck.get(net, {})
-            if sd.keys() != ref.keys() or any(sd[k].shape != ref[k].shape for k in ref):
-                raise ValueError(f"{p}: {net} has other tensors or shapes than {paths[base].name}; "
-                                 "only saves of one run (one network layout) can be averaged")
-        out[net] = {k: torch.stack([ck[net][k] for ck in checkpoints]).mean(0) if v.is_floating_point() else v
-                    for k, v in ref.items()}
-    out["averaged_from"] = [int(ck.get("iter", -1)) for ck in checkpoints]
-    out["averaged_runs"] = [str(p.parent) for p in paths]
-    return out
-
-
 def write_average(runs: Path | list[Path], first: int, last: int, every: int, out: Path) -> Path:
     """Average the saves of ``runs`` (one run folder or several) into ``out/model_<last>.pt``
     (written atomically) with the first run's config."""
@@ -72,10 +45,9 @@ def write_average(runs: Path | list[Path], first: int, last: int, every: int, ou
         raise FileNotFoundError(f"{config}: the run's resolved config is needed beside the average")
     # everything but the networks comes from the first run's last save
     ckpt = average_checkpoints([p for paths in per_run for p in paths], base=len(per_run[0]) - 1)
-    out.mkdir(parents=True, exist_ok=True)
-    dst = out / f"model_{last}.pt"
+    dst = Path(out) / f"model_{last}.pt"
     atomic_torch_save(ckpt, dst)
-    copy_atomic(config, out / "config.yaml")
+    copy_atomic(config, Path(out) / "config.yaml")
     return dst
 
 

@@ -122,3 +122,25 @@ def summarize(traces: list[EpisodeTrace]) -> dict:
         "falls_pelvis": {"below_reference": sum(off < 0 for off in pelvis_offs),
                          "above_reference": sum(off >= 0 for off in pelvis_offs)},
     }
+
+
+def pool_results(results: list[dict]) -> dict:
+    """One summary of several evaluations (``summarize``'s results, e.g. one per seed): episodes and
+    falls add up; the errors are pooled over every frame (RMS and means weighted by frames)."""
+    if not results:
+        raise ValueError("pool_results: no evaluations")
+    frames = np.array([r["frames"] for r in results], float)
+    episodes = int(sum(r["episodes"] for r in results))
+    falls = int(sum(round(r["fall_rate"] * r["episodes"]) for r in results))
+
+    def rms(key: str) -> float:
+        return float(np.sqrt(np.sum(frames * np.square([r[key] for r in results])) / frames.sum()))
+
+    return {
+        "evaluations": len(results), "episodes": episodes, "falls": falls, "frames": int(frames.sum()),
+        "fall_rate": falls / episodes, "fall_rate_ci95": list(wilson_interval(falls, episodes)),
+        "ee_pos_rmse_m": rms("ee_pos_rmse_m"),
+        "ee_rot_err_rad": float(np.sum(frames * [r["ee_rot_err_rad"] for r in results]) / frames.sum()),
+        "ee_jerk_rms": rms("ee_jerk_rms"), "joint_rmse_rad": rms("joint_rmse_rad"),
+        "ee_lost_rate": float(sum(r["ee_lost_rate"] * r["episodes"] for r in results) / episodes),
+    }

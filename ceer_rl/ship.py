@@ -1,135 +1,71 @@
 """Ship a trained checkpoint with its card: ``python -m ceer_rl.ship --run RUN --out checkpoints/NAME``.
 
-Copies the run's latest ``model_<it>.pt`` to ``OUT/model.pt`` and its resolved
-``config.yaml`` beside it (``ceer-eval --policy OUT`` reads both), and writes
-``OUT/CARD.md`` and ``OUT/card.json``: config, iterations, env steps, wall time,
-machine, the learning curve from the TensorBoard log (with ``--parent RUN``: also the logs
-of the runs it continues; with ``--parent-card CARD.json``: the card of the shipped checkpoint
-it was resumed from, when those runs are not on this machine), evaluation results
-(``--eval results.json ...``), and the commands that reproduce and continue it.
-``--checkpoint`` may name an average of the run's saves (``python -m ceer_rl.average``): the
-card then lists the saves averaged and ends its commands with the average's.
+Writes ``OUT/model.pt`` and the run's ``config.yaml`` beside it (``ceer-eval --policy OUT``
+reads both). The shipped file is the run's latest save or, when the recipe's
+``ship.average_saves`` is N > 1, the mean of its last N saves ``ship.every`` iterations apart
+(``ceer_rl.average``). Beside it: ``CARD.md`` (the policy's interface, training compute, git
+commit, package versions, one pooled evaluation table, the commands), ``card.json`` (the same as
+data, with every evaluation given by ``--eval results.json ...``) and ``curve.csv`` (the learning
+curve from the run's TensorBoard logs). ``--parent-card CARD.json``: the card of the shipped
+checkpoint the run was resumed from, whose curve and wall time come first.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import datetime as dt
+import io
 import json
 import os
 import platform
-import shutil
+import subprocess
+from importlib import metadata
 from pathlib import Path
 
-import torch
-from omegaconf import OmegaConf
+from ceer_envs.atomic import copy_atomic, write_json_atomic, write_text_atomic
+from ceer_rl.config import load_run_config, make_env, runner_cfg
+from ceer_rl.metrics import pool_results
+from ceer_rl.rsl_adapter import (
+    CHECKPOINT_PATTERN,
+    atomic_torch_save,
+    average_checkpoints,
+    averaged_from,
+    checkpoint_iteration,
+    load_checkpoint,
+    read_curve,
+)
+from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES
 
-from ceer_rl.eval import markdown_table
-from ceer_rl.rsl_adapter import latest_checkpoint
-
-CURVE_TAGS = ("Train/mean_episode_length", "Train/mean_reward", "Perf/collection_time", "Perf/learning_time")
-
-
-def read_scalars(run: Path) -> dict[str, list[tuple[int, float]]]:
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
-
-    acc = EventAccumulator(str(run), size_guidance={"scalars": 0})
-    acc.Reload()
-    tags = set(acc.Tags().get("scalars", []))
-    return {t: [(e.step, e.value) for e in acc.Scalars(t)] for t in CURVE_TAGS if t in tags}
-
-
-def copy_atomic(src: Path, dst: Path) -> None:
-    """Copy ``src`` to a temporary beside ``dst``, then rename it over ``dst``."""
-    tmp = dst.with_name(f".{dst.name}.tmp")
-    shutil.copyfile(src, tmp)
-    os.replace(tmp, dst)
+PACKAGES = ("mujoco", "torch", "rsl-rl-lib", "gymnasium", "numpy", "hydra-core")
+CURVE_FIELDS = ("iteration", "wall_s", "env_steps", "mean_episode_length", "mean_reward")
+CARD_FIELDS = {"iterations": int, "train_wall_s": (int, float)}
 
 
-def _write_text_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
-def _log_starts(logs: list[dict]) -> list[int]:
-    """The first logged iteration of each run's log (0 for an empty log)."""
-    return [min((it for series in log.values() for it, _ in series), default=0) for log in logs]
-
-
-def lineage_scalars(runs: list[Path]) -> dict[str, list[tuple[int, float]]]:
-    """Scalars of a run continued from others (``runs`` oldest first, e.g. a fine-tuning run
-    started with ``resume_from`` a checkpoint of its parent): each run's log counts up to the
-    iteration where the next run's log begins."""
-    logs = [read_scalars(r) for r in runs]
-    return _merge_lineage(logs, _log_starts(logs))
-
-
-def _merge_lineage(logs: list[dict], starts: list[int]) -> dict[str, list[tuple[int, float]]]:
-    merged: dict[str, list[tuple[int, float]]] = {}
-    for k, log in enumerate(logs):
-        until = starts[k + 1] if k + 1 < len(logs) else float("inf")
-        for tag, series in log.items():
-            merged.setdefault(tag, []).extend((it, v) for it, v in series if it < until)
-    return merged
-
-
-def _shell_word(s: str) -> str:
-    return f'"{s}"' if any(c in s for c in "[]{},*?$ ") else s
-
-
-def reproduce_commands(runs: list[Path], starts: list[int], iterations: int,
-                       first_resume: str | None = None) -> list[str]:
-    """The ``ceer-train`` commands that remake a lineage (``runs`` oldest first, ``starts``
-    the first logged iteration of each; the last one ends after ``iterations``): each run's
-    own Hydra overrides (``.hydra/overrides.yaml``), its ``max_iterations`` set to where the
-    next run took over, and a continued run's ``resume_from`` pointed at the parent checkpoint
-    it started from. (A ``resume_from`` of a shipped ``checkpoints/...`` file would name
-    whatever is shipped there now: ``first_resume`` replaces the oldest run's, e.g. with the
-    run checkpoint a parent card was shipped from.)"""
-    out = []
-    for k, run in enumerate(runs):
-        path = run / ".hydra" / "overrides.yaml"
-        if path.is_file():
-            overrides = [str(o) for o in OmegaConf.load(path)]
-        else:  # a run made without Hydra's command line
-            cfg = OmegaConf.load(run / "config.yaml")
-            overrides = [f"stage={cfg.stage.name}", f"run_name={cfg.run_name}"]
-        overrides = [o for o in overrides if not o.startswith("max_iterations=")]
-        start_from = first_resume if k == 0 else str(runs[k - 1] / f"model_{starts[k] - 1}.pt")
-        if start_from is not None:  # else the oldest run keeps its own resume_from, if it had one
-            overrides = [o for o in overrides if not o.startswith("resume_from=")]
-            overrides.append(f"resume_from={start_from}")
-        end = starts[k + 1] if k + 1 < len(runs) else iterations
-        out.append(" ".join(["ceer-train", *map(_shell_word, overrides), f"max_iterations={end}"]))
+def run_saves(run: Path) -> dict[int, Path]:
+    """The run's saves by iteration."""
+    out = {}
+    for p in Path(run).glob("model_*.pt"):
+        m = CHECKPOINT_PATTERN.match(p.name)
+        if m:
+            out[int(m.group(1))] = p
     return out
 
 
-def average_command(run: Path, ckpt: Path, state: dict) -> str | None:
-    """The ``python -m ceer_rl.average`` command that remakes ``ckpt`` from ``run``'s saves when
-    it is an average (its ``averaged_from``: evenly spaced iterations, the last one its own);
-    None for a plain save."""
-    its = state.get("averaged_from")
-    if its is None:
-        return None
-    runs = list(dict.fromkeys(state.get("averaged_runs", [])))
-    if len(runs) > 1:
-        raise ValueError(f"{ckpt}: averaged over the saves of {len(runs)} runs ({', '.join(runs)}); "
-                         "only the average of one run's saves can be shipped (its card has one lineage)")
-    steps = {b - a for a, b in zip(its, its[1:], strict=False)}
-    if not its or len(steps) > 1 or (steps and min(steps) <= 0) or its[-1] != int(state["iter"]):
-        raise ValueError(f"{ckpt}: averaged_from {its} is not an evenly spaced range ending at its iteration "
-                         f"{state['iter']} (a file written by `python -m ceer_rl.average` has one)")
-    every = steps.pop() if steps else 50
-    return (f"python -m ceer_rl.average --run {run} --first {its[0]} --last {its[-1]} --every {every} "
-            f"--out {ckpt.parent}")
-
-
-CURVE_ROW_FIELDS = ("iteration", "wall_s", "env_steps", "mean_episode_length", "mean_reward")
-CARD_FIELDS = {"checkpoint": str, "iterations": int, "train_wall_s": (int, float), "curve": list, "reproduce": list}
-
-
-NO_PARENT_CARD = {"checkpoint": None, "train_wall_s": 0.0, "curve": [], "reproduce": []}
+def shipped_state(run: Path, average_saves: int, every: int) -> tuple[dict, list[Path]]:
+    """The state to ship and the saves it comes from: the latest save, or the mean of the last
+    ``average_saves`` saves ``every`` iterations apart."""
+    saves = run_saves(run)
+    if not saves:
+        raise FileNotFoundError(f"{run}: no model_<it>.pt")
+    last = max(saves)
+    its = [last - every * k for k in reversed(range(max(1, average_saves)))]
+    missing = [i for i in its if i not in saves]
+    if missing:
+        raise FileNotFoundError(f"{run}: ship.average_saves={average_saves} every {every} needs model_{missing[0]}.pt "
+                                f"(and {len(missing) - 1} more)")
+    paths = [saves[i] for i in its]
+    return (average_checkpoints(paths) if len(paths) > 1 else load_checkpoint(paths[0])), paths
 
 
 def read_parent_card(path: Path) -> dict:
@@ -140,98 +76,164 @@ def read_parent_card(path: Path) -> dict:
         raise ValueError(f"{path}: cannot read a card.json ({e})") from e
     if not isinstance(card, dict):
         raise ValueError(f"{path}: expected a JSON object (a card.json written by ceer_rl.ship)")
-    for field, kind in CARD_FIELDS.items():
-        if not isinstance(card.get(field), kind) or isinstance(card.get(field), bool):
-            raise ValueError(f"{path}: field '{field}' missing or not {getattr(kind, '__name__', 'a number')} "
-                             f"(a card.json written by ceer_rl.ship has it)")
-    if not all(isinstance(c, str) for c in card["reproduce"]):
-        raise ValueError(f"{path}: field 'reproduce' must be a list of command strings")
-    for k, row in enumerate(card["curve"]):
-        if not (isinstance(row, dict) and isinstance(row.get("iteration"), int)
-                and all(isinstance(row.get(f), (int, float)) for f in CURVE_ROW_FIELDS)):
-            raise ValueError(f"{path}: field 'curve' row {k}: expected numbers {', '.join(CURVE_ROW_FIELDS)} "
-                             f"and an integer 'iteration'")
+    for name, kind in CARD_FIELDS.items():
+        if not isinstance(card.get(name), kind) or isinstance(card.get(name), bool):
+            raise ValueError(f"{path}: field '{name}' missing or of the wrong type (a card.json written by "
+                             "ceer_rl.ship has it)")
+    card["curve"] = read_curve_csv(Path(path).with_name("curve.csv"))
     return card
 
 
-def ship(run: Path, out: Path, evals: list[Path], every: int = 50, notes: Path | None = None,
-         checkpoint: Path | None = None, parents: list[Path] = (), parent_card: Path | None = None) -> dict:
-    """Copy the run's latest checkpoint (or ``checkpoint``) and config to ``out`` with CARD.md
-    and card.json; ``notes``: a markdown file put into the card under its header (history, status);
-    ``parents``: the runs this one continues (oldest first), whose logs give the curve and wall
-    time before it; ``parent_card``: the card.json of the shipped checkpoint the oldest of them
-    was resumed from, whose curve, wall time and commands come before theirs."""
-    # no parent card: an empty one (nothing before the run's own log)
-    prior = read_parent_card(parent_card) if parent_card is not None else NO_PARENT_CARD
-    ckpt = Path(checkpoint) if checkpoint is not None else latest_checkpoint(run)
-    if ckpt is None or not ckpt.is_file():
-        raise FileNotFoundError(f"{checkpoint or run}: no model_<it>.pt")
-    cfg = OmegaConf.load(run / "config.yaml")
-    state = torch.load(ckpt, map_location="cpu", weights_only=False)
-    iterations = int(state["iter"]) + 1
-    lineage = [*map(Path, parents), run]
-    logs = [read_scalars(r) for r in lineage]  # read once: the curve and the commands' iterations
-    starts = _log_starts(logs)
-    if parent_card is not None and starts[0] != prior["iterations"]:
-        raise ValueError(f"{parent_card}: it ends after iteration {prior['iterations']} but {lineage[0]}'s log "
-                         f"starts at {starts[0]}: not a run resumed from that checkpoint")
-    scalars = _merge_lineage(logs, starts)
-    coll = dict(scalars.get("Perf/collection_time", []))
-    learn = dict(scalars.get("Perf/learning_time", []))
+def read_curve_csv(path: Path) -> list[dict]:
+    """The rows of a card's curve.csv, checked: the columns CURVE_FIELDS, numbers in every row."""
+    try:
+        rows = list(csv.DictReader(Path(path).read_text().splitlines()))
+    except OSError as e:
+        raise ValueError(f"{path}: cannot read the learning curve ({e})") from e
+    out = []
+    for k, row in enumerate(rows, start=2):
+        try:
+            out.append({f: (int if f in ("iteration", "env_steps") else float)(row[f]) for f in CURVE_FIELDS})
+        except (KeyError, TypeError, ValueError):
+            raise ValueError(f"{path}: row {k}: expected numbers in the columns {', '.join(CURVE_FIELDS)}") from None
+    return out
+
+
+def learning_curve(run: Path, iterations: int, steps_per_it: int, prior: dict | None, every: int = 50) -> tuple[
+        list[dict], float]:
+    """Rows of the curve every ``every`` iterations (and the last), and the total wall time (s)."""
+    scalars = read_curve(run)
+    coll, learn = scalars.get("collection_s", {}), scalars.get("learning_s", {})
+    start = min(coll, default=0)
+    total = float(prior["train_wall_s"]) if prior else 0.0
     wall = {}
-    total = float(prior["train_wall_s"])
     for it in sorted(i for i in coll if i < iterations):  # the log may run past the checkpoint
         total += coll[it] + learn.get(it, 0.0)
         wall[it] = total
+    length, reward = scalars.get("mean_episode_length", {}), scalars.get("mean_reward", {})
+    rows = [{"iteration": it, "wall_s": round(wall.get(it, float("nan")), 1), "env_steps": (it + 1) * steps_per_it,
+             "mean_episode_length": round(length[it], 2), "mean_reward": round(reward.get(it, float("nan")), 3)}
+            for it in sorted(i for i in length if i < iterations) if it % every == 0 or it == iterations - 1]
+    before = [r for r in (prior or {}).get("curve", []) if r["iteration"] < start]
+    return before + rows, total
+
+
+def interface(cfg) -> dict:
+    """What goes in and out of the policy: observation layout, actions, rates, joint order, gains."""
+    env = make_env(cfg, num_envs=1)
+    layout = env.observation_layout()
+    actor_groups = list(runner_cfg(cfg)["obs_groups"]["actor"])
+    return {
+        "task": cfg.stage.task, "policy_hz": round(1.0 / env.step_dt),
+        "physics_hz": round(env.decimation / env.step_dt),
+        "actor_groups": actor_groups,
+        "observation_layout": {g: layout[g] for g in actor_groups},
+        "actor_input_dim": sum(layout[g][-1]["stop"] for g in actor_groups),
+        "joint_names": list(JOINT_NAMES),
+        "default_joint_pos_rad": [round(float(v), 4) for v in env.default_joint_pos],
+        "action_scale_rad": [round(float(v), 4) for v in env.action_scale],
+        "kp_nm_rad": [round(JOINT_DRIVES[j].kp, 2) for j in JOINT_NAMES],
+        "kd_nms_rad": [round(JOINT_DRIVES[j].kd, 3) for j in JOINT_NAMES],
+    }
+
+
+def provenance() -> dict:
+    """The git commit of the code and the versions of the packages that shipped a checkpoint."""
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
+                                cwd=Path(__file__).resolve().parent).stdout.strip()
+        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
+                                    text=True, cwd=Path(__file__).resolve().parent).stdout.strip())
+    except (OSError, subprocess.CalledProcessError):
+        commit, dirty = "unknown (not a git checkout)", False
+    versions = {}
+    for p in PACKAGES:
+        try:
+            versions[p] = metadata.version(p)
+        except metadata.PackageNotFoundError:
+            versions[p] = "not installed"
+    return {"git_commit": commit + (" (with uncommitted changes)" if dirty else ""), "packages": versions,
+            "python": platform.python_version(),
+            "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()} (no GPU)"}
+
+
+def curve_csv(curve: list[dict]) -> str:
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=CURVE_FIELDS, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows({k: row[k] for k in CURVE_FIELDS} for row in curve)
+    return buf.getvalue()
+
+
+def card_markdown(card: dict) -> str:
+    """CARD.md: at most about a hundred lines, the rest is in card.json and curve.csv."""
+    i, pooled, p = card["interface"], card.get("pooled_eval"), card["provenance"]
+    lines = [f"# {card['stage']} checkpoint ({i['task']})", "",
+             f"Shipped {card['shipped']}: {card['shipped_from']}.", "", "## Interface", "",
+             f"- Rates: policy {i['policy_hz']} Hz, physics {i['physics_hz']} Hz.",
+             f"- Actor input: the groups {', '.join(f'`{g}`' for g in i['actor_groups'])} concatenated, "
+             f"{i['actor_input_dim']} numbers; each term is scaled, then stacked newest first when it has a history.",
+             "", "| group | term | indices | values x history | scale |", "|---|---|---|---|---:|"]
+    for g in i["actor_groups"]:
+        lines += [f"| {g} | {t['term']} | {t['start']}-{t['stop'] - 1} | {t['width']} x {t['history']} | "
+                  f"{t['scale']:g} |" for t in i["observation_layout"][g]]
+    lines += ["", "- Actions: 29 joint position offsets, target_j = default_j + scale_j * a_j (rad), tracked by the "
+              "joints' PD drives (kp, kd and the per-joint scale and default pose are in card.json).",
+              f"- Joint order: {', '.join(i['joint_names'])}.", "", "## Training", "",
+              f"- {card['iterations']:,} iterations, {card['env_steps']:,} env steps, "
+              f"{card['train_wall_s'] / 3600:.2f} h of collection and learning on {p['machine']}.",
+              f"- Code: git commit `{p['git_commit']}`; Python {p['python']}; "
+              + ", ".join(f"{k} {v}" for k, v in p["packages"].items()) + ".",
+              f"- Reproduce: `{card['reproduce']}`.",
+              f"- Continue: `{card['continue']}`.",
+              "- Learning curve: `curve.csv`; the recipe: `config.yaml` (its `schedule` gives the phases)."]
+    if pooled:
+        lo, hi = pooled["fall_rate_ci95"]
+        lines += ["", "## Evaluation", "", f"`{card['eval_command']}`, pooled over {pooled['evaluations']} runs:", "",
+                  "| episodes | falls | fall rate (Wilson 95%) | EE position RMSE m | EE orientation error rad | "
+                  "EE jerk RMS m/s^3 | joint RMSE rad | hand lost rate |", "|---:|---:|---|---:|---:|---:|---:|---:|",
+                  f"| {pooled['episodes']:,} | {pooled['falls']} | {pooled['fall_rate']:.3f} ({lo:.3f}-{hi:.3f}) | "
+                  f"{pooled['ee_pos_rmse_m']:.4f} | {pooled['ee_rot_err_rad']:.3f} | {pooled['ee_jerk_rms']:.4g} | "
+                  f"{pooled['joint_rmse_rad']:.3f} | {pooled['ee_lost_rate']:.3f} |"]
+    return "\n".join(lines) + "\n"
+
+
+def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = None,
+         eval_command: str | None = None) -> dict:
+    """Ship the run's checkpoint (see the module docstring); returns the card."""
+    run, out = Path(run), Path(out)
+    cfg = load_run_config(run / "config.yaml")
+    prior = read_parent_card(parent_card) if parent_card is not None else None
+    ship_cfg = cfg.get("ship") or {}
+    state, sources = shipped_state(run, int(ship_cfg.get("average_saves", 1)), int(ship_cfg.get("every", 50)))
+    iterations = checkpoint_iteration(state) + 1
     steps_per_it = int(cfg.env.num_envs) * int(cfg.algo.num_steps_per_env)
-    length = dict(scalars.get("Train/mean_episode_length", []))
-    reward = dict(scalars.get("Train/mean_reward", []))
-    curve = [{"iteration": it, "wall_s": round(wall.get(it, float("nan")), 1), "env_steps": (it + 1) * steps_per_it,
-              "mean_episode_length": round(length[it], 2), "mean_reward": round(reward.get(it, float("nan")), 3)}
-             for it in sorted(i for i in length if i < iterations) if it % every == 0 or it == iterations - 1]
-    curve = [row for row in prior["curve"] if row["iteration"] < starts[0]] + curve
-    averaging = average_command(run, ckpt, state)
+    curve, wall = learning_curve(run, iterations, steps_per_it, prior)
     results = [json.loads(Path(e).read_text()) for e in evals]
+    its = averaged_from(state)
     card = {
-        "checkpoint": str(ckpt), "iterations": iterations, "env_steps": iterations * steps_per_it,
-        "train_wall_s": round(total, 1), "stage": cfg.stage.name, "task": cfg.stage.task,
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()} (no GPU)",
-        "shipped": dt.date.today().isoformat(), "curve": curve, "eval": results,
-        "reproduce": [*prior["reproduce"], *reproduce_commands(lineage, starts, iterations, prior["checkpoint"]),
-                      *([averaging] if averaging else [])],
+        "stage": cfg.stage.name, "iterations": iterations, "env_steps": iterations * steps_per_it,
+        "train_wall_s": round(wall, 1), "shipped": dt.date.today().isoformat(),
+        "shipped_from": (f"the mean of {len(its)} saves of `{run}` ({its[0]}-{its[-1]})" if its
+                         else f"`{sources[-1]}`"),
+        "interface": interface(cfg), "provenance": provenance(), "curve": curve,
+        "pooled_eval": pool_results(results) if results else None, "eval": results,
+        "eval_command": eval_command or "ceer-eval tracking --policy " + str(out),
+        "reproduce": f"ceer-train stage={cfg.stage.name} && python -m ceer_rl.ship --run runs/{cfg.stage.name}/"
+                     f"default --out {out}",
         "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
     }
-    averaged = ""
-    if averaging:
-        card["averaged_from"] = its = [int(i) for i in state["averaged_from"]]
-        averaged = f" (the mean of {len(its)} saves, {its[0]}-{its[-1]})"
-    lines = [
-        f"# {cfg.stage.name} checkpoint ({cfg.stage.task})", "",
-        f"- iterations: {iterations} ({card['env_steps']:,} env steps, {steps_per_it:,} per iteration)",
-        f"- training wall time (collection + learning): {total / 3600:.2f} h",
-        f"- machine: {card['machine']}", f"- shipped: {card['shipped']} from `{ckpt}`{averaged}",
-        "- config: `config.yaml` beside this card (the run's resolved Hydra config)",
-        "- reproduce, in order:", *[f"  {k + 1}. `{c}`" for k, c in enumerate(card["reproduce"])],
-        f"- continue training: `{card['continue']}`", "",
-    ]
-    if notes is not None:
-        lines += [Path(notes).read_text().strip(), ""]
-    lines += [
-        "## Learning curve", "", "| iteration | wall s | env steps | mean episode length | mean reward |",
-        "|---:|---:|---:|---:|---:|",
-    ]
-    lines += [f"| {c['iteration']} | {c['wall_s']} | {c['env_steps']:,} | {c['mean_episode_length']} | "
-              f"{c['mean_reward']} |" for c in curve]
-    for r in results:
-        lines += ["", f"## Evaluation: `ceer-eval tracking --pushes {r['pushes']}` ({r['episodes']} episodes, "
-                  f"seed {r['seed']})", "", markdown_table(r)]
     # the files are written only once the card is made, so a bad results.json changes none of them
-    out.mkdir(parents=True, exist_ok=True)
-    copy_atomic(ckpt, out / "model.pt")
+    atomic_torch_save(state, out / "model.pt")
     copy_atomic(run / "config.yaml", out / "config.yaml")
-    _write_text_atomic(out / "card.json", json.dumps(card, indent=1))
-    _write_text_atomic(out / "CARD.md", "\n".join(lines) + "\n")
+    write_card(out, card)
     return card
+
+
+def write_card(out: Path, card: dict) -> None:
+    write_text_atomic(out / "curve.csv", curve_csv(card["curve"]))
+    write_json_atomic(out / "card.json", {k: v for k, v in card.items() if k != "curve"})
+    write_text_atomic(out / "CARD.md", card_markdown(card))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -240,22 +242,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--run", type=Path, required=True)
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--eval", type=Path, nargs="*", default=[], help="results.json files of ceer-eval")
-    parser.add_argument("--every", type=int, default=50, help="learning-curve rows every N iterations")
-    parser.add_argument("--notes", type=Path, help="markdown put into CARD.md (history, status)")
-    parser.add_argument("--checkpoint", type=Path,
-                        help="a model_<it>.pt of the run, or an average of its saves (default: the latest save)")
-    parser.add_argument("--parent", type=Path, action="append", default=[],
-                        help="a run this one continues (resume_from); repeat, oldest first")
+    parser.add_argument("--eval-command", help="the ceer-eval command the results came from (for the card)")
     parser.add_argument("--parent-card", type=Path,
-                        help="card.json of the shipped checkpoint the oldest run was resumed from "
-                             "(its curve, wall time and commands come first)")
+                        help="card.json of the shipped checkpoint the run was resumed from (its curve and wall "
+                             "time come first)")
     args = parser.parse_args(argv)
     try:
-        card = ship(args.run, args.out, args.eval, args.every, args.notes, args.checkpoint, args.parent,
-                    args.parent_card)
-    except ValueError as e:
+        card = ship(args.run, args.out, args.eval, args.parent_card, args.eval_command)
+    except (ValueError, FileNotFoundError) as e:
         parser.exit(2, f"ship: {e}\n")
-    print(f"shipped {card['checkpoint']} -> {args.out} ({card['iterations']} iterations)")
+    print(f"shipped {card['shipped_from']} -> {args.out} ({card['iterations']} iterations)")
 
 
 if __name__ == "__main__":

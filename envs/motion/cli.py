@@ -126,6 +126,53 @@ def cmd_generate(args) -> int:
     return 0
 
 
+GENERATE_KEYS = {"minutes": float, "seed": int, "stoops": bool, "balanced": bool, "clip_s": float}
+
+
+def generated_folders(path: Path | None = None) -> dict[str, dict]:
+    """The procedural folders of ``motion_data/generated.yaml`` and the ``generate`` arguments of each."""
+    import yaml
+
+    path = path or _motion_data_file("generated.yaml")
+    spec = yaml.safe_load(Path(path).read_text()) or {}
+    if not isinstance(spec, dict):
+        raise ValueError(f"{path}: expected a mapping of folder names to generate arguments")
+    for folder, kwargs in spec.items():
+        unknown = sorted(set(kwargs or {}) - set(GENERATE_KEYS))
+        if unknown:
+            raise ValueError(f"{path}: {folder}.{unknown[0]}: expected some of {sorted(GENERATE_KEYS)}")
+        for key, value in (kwargs or {}).items():
+            if not isinstance(value, GENERATE_KEYS[key]) and not (GENERATE_KEYS[key] is float and
+                                                                 isinstance(value, int)):
+                raise ValueError(f"{path}: {folder}.{key}: {value!r}; expected {GENERATE_KEYS[key].__name__}")
+    return spec
+
+
+def _motion_data_file(name: str) -> Path:
+    repo = Path(__file__).resolve().parents[2] / "motion_data" / name
+    if repo.exists():
+        return repo
+    from importlib import resources
+
+    return Path(str(resources.files("ceer_motion_data") / name))
+
+
+def cmd_generate_all(args) -> int:
+    """Every folder of motion_data/generated.yaml (resumable: existing clips are kept)."""
+    spec = generated_folders()
+    for folder, kwargs in spec.items():
+        kwargs = dict(kwargs or {})
+        ns = argparse.Namespace(minutes=kwargs.get("minutes", 30.0), seed=kwargs.get("seed", 0),
+                                clip_s=kwargs.get("clip_s", 60.0), force=args.force,
+                                balanced=kwargs.get("balanced", False), stoops=kwargs.get("stoops", False),
+                                folder=folder)
+        rc = cmd_generate(ns)
+        if rc:
+            return rc
+    print("procedural folders in " + str(library_dir()) + ": " + ", ".join(spec))
+    return 0
+
+
 def cmd_manifest(args) -> int:
     path = write_manifest(build_manifest(), args.out)
     print(f"wrote {path}")
@@ -205,11 +252,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--stoops", action="store_true",
                    help="add fast picks from the floor (a third of the segments) and write the clips to "
                         "procedural_stoop/, outside the manifest; train on them with "
-                        "env.task_kwargs.extra_motions")
+                        "task.motion.extra_motions")
     p.add_argument("--folder", default=None,
                    help="library folder (and clip-name prefix) to write to instead of procedural/ or "
                         "procedural_stoop/, e.g. procedural_more for more clips outside the manifest")
     p.set_defaults(func=cmd_generate)
+    p = sub.add_parser("generate-all", help="every procedural folder of motion_data/generated.yaml")
+    p.add_argument("--force", action="store_true", help="regenerate clips that exist")
+    p.set_defaults(func=cmd_generate_all)
     p = sub.add_parser("manifest", help="write the manifest from the library")
     p.add_argument("--out", type=Path, default=DEFAULT_MANIFEST)
     p.set_defaults(func=cmd_manifest)
