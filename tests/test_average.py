@@ -4,6 +4,7 @@ import pytest
 import torch
 
 from ceer_rl.average import main, write_average
+from ceer_rl.rsl_adapter import load_checkpoint
 
 
 def _save(run, it, w, count, std):
@@ -28,7 +29,7 @@ def test_average_of_three_saves(run, tmp_path):
     out = tmp_path / "avg"
     dst = write_average(run, 100, 200, 50, out)
     assert dst == out / "model_200.pt" and (out / "config.yaml").read_text() == (run / "config.yaml").read_text()
-    ck = torch.load(dst, weights_only=False)
+    ck = load_checkpoint(dst)
     # (1 + 2 + 6) / 3 = 3; the std (0.3 + 0.2 + 0.1) / 3 = 0.2; the integer count is the last save's
     torch.testing.assert_close(ck["actor_state_dict"]["mlp.0.weight"], torch.full((2, 3), 3.0))
     torch.testing.assert_close(ck["actor_state_dict"]["distribution.std_param"], torch.full((3,), 0.2))
@@ -47,7 +48,7 @@ def test_bad_ranges_and_runs_are_named_and_write_nothing(run, tmp_path, capsys):
         write_average(run, 100, 220, 50, out)
     with pytest.raises(ValueError, match="expected first <= last and every > 0"):
         write_average(run, 200, 100, 50, out)
-    other = torch.load(run / "model_150.pt", weights_only=False)
+    other = load_checkpoint(run / "model_150.pt")
     other["actor_state_dict"]["mlp.0.weight"] = torch.zeros(4, 3)  # another network layout
     torch.save(other, run / "model_150.pt")
     with pytest.raises(ValueError, match=r"model_150.pt: actor_state_dict has other tensors or shapes"):
@@ -65,7 +66,7 @@ def test_average_over_two_runs_weighs_every_save_the_same(run, tmp_path):
         _save(twin, it, w, count=7, std=0.5)
     out = tmp_path / "soup"
     assert main(["--run", str(run), str(twin), "--first", "100", "--last", "200", "--out", str(out)]) == 0
-    ck = torch.load(out / "model_200.pt", weights_only=False)
+    ck = load_checkpoint(out / "model_200.pt")
     # (1 + 2 + 6 + 3 + 12 + 0) / 6 = 4; the std (0.3 + 0.2 + 0.1 + 3 * 0.5) / 6 = 0.35
     torch.testing.assert_close(ck["actor_state_dict"]["mlp.0.weight"], torch.full((2, 3), 4.0))
     torch.testing.assert_close(ck["actor_state_dict"]["distribution.std_param"], torch.full((3,), 0.35))

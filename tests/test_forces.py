@@ -79,7 +79,7 @@ def test_teacher_reward_override_reaches_env():
     from ceer_rl.config import make_env
 
     with initialize_config_module(config_module="ceer_conf", version_base=None):
-        cfg = compose(config_name="config", overrides=["stage=teacher", "reward.ee_impedance=2.5",
+        cfg = compose(config_name="config", overrides=["stage=teacher", "task.rewards.ee_impedance=2.5",
                                                        "env.num_envs=2", "env.sim_threads=1"])
     env = make_env(cfg)
     assert env.rewards.terms["ee_impedance"].weight == 2.5
@@ -92,7 +92,7 @@ def test_fall_penalty_weight_reaches_env_and_fires_on_falls():
     from ceer_rl.config import make_env
 
     with initialize_config_module(config_module="ceer_conf", version_base=None):
-        cfg = compose(config_name="config", overrides=["stage=teacher", "reward.fall=-30", "env.num_envs=8",
+        cfg = compose(config_name="config", overrides=["stage=teacher", "task.rewards.fall=-30", "env.num_envs=8",
                                                        "env.sim_threads=1"])
     env = make_env(cfg)
     env.reset(seed=0)
@@ -216,10 +216,10 @@ def test_force_excess_points_reach_the_env_and_leave_out_the_torso():
 
     with initialize_config_module(config_module="ceer_conf", version_base=None):
         cfg = compose(config_name="config", overrides=[
-            "stage=teacher", "env.num_envs=2", "env.sim_threads=1", "reward.torso_support=1.5",
-            "env.task_kwargs.force_excess_points=[left_hand,right_hand]"])
+            "stage=teacher", "env.num_envs=2", "env.sim_threads=1", "task.rewards.torso_support=1.5",
+            "task.rewards.force_excess_points=[left_hand,right_hand]"])
         bad = compose(config_name="config", overrides=["stage=teacher", "env.num_envs=2",
-                                                       "env.task_kwargs.force_excess_points=[torso,head]"])
+                                                       "task.rewards.force_excess_points=[torso,head]"])
     env = make_env(cfg)
     assert env.rewards.terms["force_excess"].params["points"] == (0, 1)
     assert env.rewards.terms["torso_support"].weight == 1.5
@@ -230,5 +230,5 @@ def test_force_excess_points_reach_the_env_and_leave_out_the_torso():
     f.spring_w[:, 2, 1] = 50.0  # torso: 30 N over it
     np.testing.assert_allclose(force_excess(env, 20.0, points=(0, 1)), 5.0)
     np.testing.assert_allclose(force_excess(env, 20.0), 35.0)
-    with pytest.raises(ValueError, match=r"force_excess_points.*head"):
+    with pytest.raises(ValueError, match=r"task\.rewards\.force_excess_points: \['torso', 'head'\]"):
         make_env(bad)

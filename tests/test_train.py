@@ -1,6 +1,6 @@
 """ceer-train writes a run folder with config, logs and checkpoints, and resumes."""
 
-import json
+import re
 import subprocess
 import sys
 
@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from ceer_envs import make_vec_env
-from ceer_rl.rsl_adapter import RslVecEnv, latest_checkpoint
+from ceer_rl.rsl_adapter import RslVecEnv, latest_checkpoint, load_checkpoint
 
 TINY = ["env.num_envs=8", "env.sim_threads=1", "algo.num_steps_per_env=4", "algo.save_interval=1",
         "algo.actor.hidden_dims=[16]", "algo.critic.hidden_dims=[16]"]
@@ -41,7 +41,7 @@ def test_train_then_resume(tmp_path):
     assert second.returncode == 0, second.stderr[-2000:]
     assert "resumed from" in second.stdout and "(2 iterations done)" in second.stdout
     assert latest_checkpoint(run).name == "model_3.pt"
-    state = torch.load(run / "model_3.pt", weights_only=False)
+    state = load_checkpoint(run / "model_3.pt")
     assert state["iter"] == 3 and "optimizer_state_dict" in state
     assert not list(run.glob(".*.tmp"))  # atomic writes leave no temporaries
     done = _train(run, 4)
@@ -50,110 +50,113 @@ def test_train_then_resume(tmp_path):
     from ceer_rl.average import write_average
 
     avg = write_average(run, 1, 3, 1, tmp_path / "avg")
-    weights = [torch.load(run / f"model_{it}.pt", weights_only=False)["actor_state_dict"]["mlp.0.weight"]
-               for it in (1, 2, 3)]
-    torch.testing.assert_close(torch.load(avg, weights_only=False)["actor_state_dict"]["mlp.0.weight"],
-                               sum(weights) / 3)
+    weights = [load_checkpoint(run / f"model_{it}.pt")["actor_state_dict"]["mlp.0.weight"] for it in (1, 2, 3)]
+    torch.testing.assert_close(load_checkpoint(avg)["actor_state_dict"]["mlp.0.weight"], sum(weights) / 3)
     from_avg = _train(tmp_path / "from_avg", 5, f"resume_from={avg}")
     assert from_avg.returncode == 0 and "(4 iterations done)" in from_avg.stdout, from_avg.stderr[-2000:]
     # a fresh folder continues from a checkpoint file
     other = tmp_path / "other"
-    cont = _train(other, 5, f"resume_from={run / 'model_3.pt'}", "resume_from_std_scale=0.5")
+    cont = _train(other, 6, f"resume_from={run / 'model_3.pt'}")
     assert cont.returncode == 0, cont.stderr[-2000:]
-    assert "(4 iterations done)" in cont.stdout and latest_checkpoint(other).name == "model_4.pt"
-    assert "action std x0.5" in cont.stdout
+    assert "(4 iterations done)" in cont.stdout and latest_checkpoint(other).name == "model_5.pt"
 
-    def action_std(path):
-        return torch.load(path, weights_only=False)["actor_state_dict"]["distribution.std_param"]
+    # ship: the recipe's average of the last saves, a card with the interface and the pooled table
+    from ceer_rl.ship import main as ship_main
+    from ceer_rl.ship import read_curve_csv, ship
 
-    # the std was halved at the start (one PPO update since moves it by about the learning rate)
-    torch.testing.assert_close(action_std(other / "model_4.pt"), 0.5 * action_std(run / "model_3.pt"),
-                               rtol=0.05, atol=0.0)
-    # resuming the new run folder keeps its own std: the scale applies once
-    again = _train(other, 6, f"resume_from={run / 'model_3.pt'}", "resume_from_std_scale=0.5")
-    assert again.returncode == 0 and "action std x" not in again.stdout
-    torch.testing.assert_close(action_std(other / "model_5.pt"), action_std(other / "model_4.pt"),
-                               rtol=0.05, atol=0.0)
-    # its card counts the parent's iterations and wall time too
-    from ceer_rl.ship import lineage_scalars, read_scalars, ship
-
-    def wall(scalars, iterations):
-        return sum(v for tag in ("Perf/collection_time", "Perf/learning_time") for it, v in scalars[tag]
-                   if it in iterations)
-
-    card = ship(other, tmp_path / "card", [], every=1, parents=[run])
-    merged = lineage_scalars([run, other])
-    assert [it for it, _ in merged["Perf/collection_time"]] == [0, 1, 2, 3, 4, 5]
-    assert card["iterations"] == 6
-    # the commands that remake the lineage: each run's overrides, where the next one took over
-    first, second = card["reproduce"]
-    assert f"run_dir={run} " in first and first.endswith("max_iterations=4")
-    assert '"algo.actor.hidden_dims=[16]"' in first  # quoted for the shell
-    assert f"run_dir={other} " in second and second.endswith("max_iterations=6")
-    assert f"resume_from={run / 'model_3.pt'}" in second and second.count("resume_from=") == 1
-    expected = wall(read_scalars(run), range(4)) + wall(read_scalars(other), [4, 5])
-    assert card["train_wall_s"] == pytest.approx(expected, abs=0.1)
-    # a shipped average names its saves, and its last command remakes it from the run's saves
-    averaged = ship(run, tmp_path / "avg_card", [], every=1, checkpoint=avg)
-    assert averaged["averaged_from"] == [1, 2, 3] and averaged["iterations"] == 4
-    remake = averaged["reproduce"][-1]
-    assert remake == f"python -m ceer_rl.average --run {run} --first 1 --last 3 --every 1 --out {avg.parent}"
-    assert "(the mean of 3 saves, 1-3)" in (tmp_path / "avg_card" / "CARD.md").read_text()
-    from ceer_rl.average import main as average_main
-
-    assert average_main([*remake.split()[3:-1], str(tmp_path / "remade")]) == 0
-    remade = torch.load(tmp_path / "remade" / "model_3.pt", weights_only=False)
-    torch.testing.assert_close(remade["actor_state_dict"], torch.load(avg, weights_only=False)["actor_state_dict"])
-    ragged = torch.load(avg, weights_only=False)
-    ragged["averaged_from"] = [0, 2, 3]
-    torch.save(ragged, tmp_path / "ragged.pt")
-    with pytest.raises(ValueError, match=r"ragged.pt: averaged_from \[0, 2, 3\] is not an evenly spaced range"):
-        ship(run, tmp_path / "wrong", [], checkpoint=tmp_path / "ragged.pt")
-    soup = torch.load(avg, weights_only=False)
-    soup["averaged_runs"] = [str(run), str(other), str(run)]  # `ceer_rl.average --run A B`: two lineages
-    torch.save(soup, tmp_path / "soup.pt")
-    with pytest.raises(ValueError, match=r"soup.pt: averaged over the saves of 2 runs .*only the average of one run"):
-        ship(run, tmp_path / "wrong", [], checkpoint=tmp_path / "soup.pt")
-    assert not (tmp_path / "wrong").exists()
+    (run / "config.yaml").write_text((run / "config.yaml").read_text().replace("average_saves: 1", "average_saves: 3")
+                                     .replace("every: 50", "every: 1"))
+    card = ship(run, tmp_path / "shipped", [])
+    assert card["iterations"] == 4 and card["shipped_from"].startswith("the mean of 3 saves")
+    torch.testing.assert_close(load_checkpoint(tmp_path / "shipped" / "model.pt")["actor_state_dict"],
+                               load_checkpoint(avg)["actor_state_dict"])
+    md = (tmp_path / "shipped" / "CARD.md").read_text()
+    assert len(md.splitlines()) <= 120 and "| proprio | joint_pos_rel |" in md and "git commit" in md
+    assert card["interface"]["actor_input_dim"] == 151 and len(card["interface"]["joint_names"]) == 29
+    assert set(card["provenance"]["packages"]) >= {"mujoco", "torch", "rsl-rl-lib"}
+    # its curve and wall time continue a parent's card
+    parent_curve = read_curve_csv(tmp_path / "shipped" / "curve.csv")
+    carded = ship(other, tmp_path / "carded", [], parent_card=tmp_path / "shipped" / "card.json")
+    assert carded["train_wall_s"] > card["train_wall_s"]
+    assert [r for r in carded["curve"] if r["iteration"] < 4] == [r for r in parent_curve if r["iteration"] < 4]
     bad = tmp_path / "bad.json"
     bad.write_text("{}")  # not a ceer-eval result: shipping fails and writes nothing
     with pytest.raises(KeyError):
         ship(other, tmp_path / "bad_card", [bad])
     assert not (tmp_path / "bad_card").exists()
-    alone = ship(other, tmp_path / "alone", [])
-    assert alone["train_wall_s"] == pytest.approx(wall(read_scalars(other), [4, 5]), abs=0.1)
-    assert f"resume_from={run / 'model_3.pt'}" in alone["reproduce"][0]  # a lone run keeps its own start
-    # on a machine without the parent run: its shipped card gives the curve, wall time and commands
-    from ceer_rl.ship import main as ship_main
-
-    parent = ship(run, tmp_path / "parent", [], every=1)
-    parent_card = json.loads((tmp_path / "parent" / "card.json").read_text())
-    parent_card["checkpoint"] = "elsewhere/model_3.pt"  # where that checkpoint was shipped from
-    # (episodes this short log no episode length, so no curve rows: give the card some by hand,
-    # one of them past where the continuation's log starts)
-    rows = [{"iteration": it, "wall_s": 1.0 + it, "env_steps": 32 * (it + 1), "mean_episode_length": 5.0,
-             "mean_reward": 0.5} for it in (0, 2, 3, 4)]
-    parent_card["curve"] = rows
-    (tmp_path / "parent" / "card.json").write_text(json.dumps(parent_card))
-    carded = ship(other, tmp_path / "carded", [], every=1, parent_card=tmp_path / "parent" / "card.json")
-    assert carded["curve"] == rows[:3]
-    assert carded["train_wall_s"] == pytest.approx(expected, abs=0.2)
-    assert carded["reproduce"][0] == parent["reproduce"][0]
-    assert "resume_from=elsewhere/model_3.pt" in carded["reproduce"][1]
-    assert carded["reproduce"][1].count("resume_from=") == 1
-    with pytest.raises(ValueError, match="not a run resumed from that checkpoint"):
-        ship(run, tmp_path / "wrong", [], parent_card=tmp_path / "parent" / "card.json")
     bad_card = tmp_path / "bad_card.json"
-    bad_card.write_text('{"checkpoint": "x.pt", "iterations": 4}')
+    bad_card.write_text('{"iterations": 4}')
     with pytest.raises(ValueError, match=r"bad_card.json: field 'train_wall_s' missing"):
         ship(other, tmp_path / "wrong", [], parent_card=bad_card)
     with pytest.raises(SystemExit) as exit_info:
         ship_main(["--run", str(other), "--out", str(tmp_path / "wrong"), "--parent-card", str(bad_card)])
     assert exit_info.value.code == 2
-    bad_card.write_text(json.dumps({**parent_card, "curve": [{"iteration": 0, "wall_s": 1.0}]}))
-    with pytest.raises(ValueError, match=r"field 'curve' row 0: expected numbers"):
-        ship(other, tmp_path / "wrong", [], parent_card=bad_card)
     assert not (tmp_path / "wrong").exists()
+
+
+SCHEDULE = ("+schedule=[{start:0,set:{algo:{algorithm:{learning_rate:0.002,schedule:fixed}}}},"
+            "{start:2,set:{task:{rewards:{alive:7.0}}}},"
+            "{start:3,average_saves:{first:1,every:1},set:{algo:{algorithm:{learning_rate:0.0005,schedule:fixed}}}}]")
+
+
+def _lr(path):
+    return load_checkpoint(path)["optimizer_state_dict"]["param_groups"][0]["lr"]
+
+
+def test_schedule_switches_settings_at_its_iterations_and_survives_a_resume(tmp_path):
+    run = tmp_path / "sched"
+    sched = SCHEDULE.replace("+schedule", "schedule")
+    fixed = "algo.algorithm.schedule=fixed"  # the config's rate stays as set (no adaptation)
+    proc = _train(run, 2, sched, fixed)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "iterations 0..2: phase 0 (from iteration 0): algo.algorithm.learning_rate=0.002" in proc.stdout
+    assert _lr(run / "model_1.pt") == pytest.approx(0.002)
+    proc = _train(run, 5, sched, fixed)  # resumed at 2: phase 1 (the env's reward changes), then phase 2
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "(2 iterations done)" in proc.stdout
+    assert "iterations 2..3: phase 1 (from iteration 2): task.rewards.alive=7.0" in proc.stdout
+    assert "iterations 3..5: phase 2 (from iteration 3): algo.algorithm.learning_rate=0.0005" in proc.stdout
+    assert "from the mean of the saves 1-2" in proc.stdout
+    assert _lr(run / "model_2.pt") == pytest.approx(1e-3)  # phase 1 sets no rate: the config's
+    assert _lr(run / "model_4.pt") == pytest.approx(5e-4)
+    # a wrong type or a key a phase may not set fails before training
+    for bad, match in (("{start:0,set:{task:{rewards:{alive:abc}}}}", "schedule\\[0\\].set"),
+                       ("{start:0,set:{env:{num_envs:3}}}", "schedule\\[0\\].set.env"),
+                       ("{start:0,set:{algo:{algorithm:{gamma:0.5}}}}", "algo.algorithm.gamma: cannot change"),
+                       ("{start:0,set:{task:{nope:1}}}", "nope")):
+        proc = _train(tmp_path / "bad", 1, f"schedule=[{bad}]")
+        assert proc.returncode != 0
+        assert re.search(match, proc.stderr), proc.stderr[-1500:]
+
+
+class Payload:
+    """Any class: a checkpoint holding one is pickled code, not plain data."""
+
+
+def test_a_checkpoint_holding_a_pickled_object_is_refused(tmp_path):
+    from hydra import compose, initialize_config_module
+    from omegaconf import OmegaConf
+
+    path = tmp_path / "evil.pt"
+    torch.save({"actor_state_dict": {}, "critic_state_dict": {}, "iter": 0, "infos": Payload()}, path)
+    with pytest.raises(ValueError) as info:
+        load_checkpoint(path)
+    assert str(path) in str(info.value) and "pickled" in str(info.value) and "\n" not in str(info.value)
+    with initialize_config_module(config_module="ceer_conf", version_base=None):
+        (tmp_path / "config.yaml").write_text(OmegaConf.to_yaml(compose(config_name="config",
+                                                                        overrides=["stage=teacher"])))
+    proc = subprocess.run([sys.executable, "-m", "ceer_rl.eval", "bins", "--policy", str(path)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr[-2000:]
+    assert f"{path}: refused, the checkpoint holds pickled objects" in proc.stderr
+
+
+def test_shipped_checkpoints_load_as_data():
+    from pathlib import Path
+
+    for model in sorted((Path(__file__).resolve().parents[1] / "checkpoints").glob("*/model.pt")):
+        state = load_checkpoint(model)  # weights_only=True
+        assert state["iter"] > 0 and state["actor_state_dict"]
 
 
 def test_rsl_env_hands_out_fresh_observations():
@@ -195,7 +198,8 @@ def test_checkpoint_keeps_the_adaptive_bins(tmp_path):
     cfg = _tiny_rsl_cfg(num_learning_epochs=1, num_mini_batches=1)
 
     def track_env():
-        return make_vec_env("CEER/G1Track-v0", num_envs=2, seed=0, nthread=1, motions=[str(clip)], split=None)
+        return make_vec_env("CEER/G1Track-v0", num_envs=2, seed=0, nthread=1,
+                            task={"motion": {"motions": [str(clip)], "split": None, "extra_motions": []}})
 
     env = track_env()
     lib = env.components["motion"].library
@@ -207,7 +211,7 @@ def test_checkpoint_keeps_the_adaptive_bins(tmp_path):
     assert resume(make_runner(fresh, cfg, log_dir=None), tmp_path / "model_0.pt") == 1
     np.testing.assert_array_equal(fresh.components["motion"].library.bin_failure_rate, lib.bin_failure_rate)
     # a checkpoint written before env states were kept still resumes
-    old = torch.load(tmp_path / "model_0.pt", weights_only=False)
+    old = load_checkpoint(tmp_path / "model_0.pt")
     del old["env_state"]
     torch.save(old, tmp_path / "model_old.pt")
     assert resume(make_runner(track_env(), cfg, log_dir=None), tmp_path / "model_old.pt") == 1
@@ -224,27 +228,13 @@ def test_resume_keeps_the_adapted_learning_rate_unless_the_schedule_is_fixed(tmp
     runner.save(str(tmp_path / "model_0.pt"))
     adaptive = make_runner(env, cfg, log_dir=None)
     resume(adaptive, tmp_path / "model_0.pt")
+    adaptive.apply_algorithm_settings(cfg["algorithm"], set_learning_rate=False)
     assert adaptive.alg.learning_rate == 3e-5
-    fixed_cfg = {**cfg, "algorithm": {**cfg["algorithm"], "schedule": "fixed", "learning_rate": 5e-6}}
-    fixed = make_runner(env, fixed_cfg, log_dir=None)
+    fixed = make_runner(env, cfg, log_dir=None)
     resume(fixed, tmp_path / "model_0.pt")
-    assert fixed.alg.learning_rate == 5e-6
+    fixed.apply_algorithm_settings({"schedule": "fixed", "learning_rate": 5e-6, "entropy_coef": 0.0}, False)
+    assert fixed.alg.learning_rate == 5e-6 and fixed.alg.entropy_coef == 0.0
     assert all(g["lr"] == 5e-6 for g in fixed.alg.optimizer.param_groups)
-
-
-@pytest.mark.parametrize("std_type", ["scalar", "log"])
-def test_scale_action_std_multiplies_the_std_of_either_parameterisation(std_type):
-    from ceer_rl.rsl_adapter import make_runner, scale_action_std
-
-    env = make_vec_env("CEER/G1Stand-v0", num_envs=2, seed=0, nthread=1)
-    cfg = _tiny_rsl_cfg()
-    cfg["actor"]["distribution_cfg"]["std_type"] = std_type
-    runner = make_runner(env, cfg, log_dir=None)
-    std = scale_action_std(runner, 0.4)
-    torch.testing.assert_close(std, torch.full((env.num_actions,), 0.2))  # init_std 0.5 x 0.4
-    for bad in (0.0, -1.0, float("nan")):
-        with pytest.raises(ValueError, match="expected a number > 0"):
-            scale_action_std(runner, bad)
 
 
 def test_symmetry_augmentation_appends_the_mirrored_batch():
