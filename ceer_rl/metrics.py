@@ -1,4 +1,4 @@
-"""Tracking metrics (shared/DESIGN.md "Metrics", paper Table I), from per-episode traces.
+"""Tracking metrics (the paper's Table I definitions, used everywhere), from per-episode traces.
 
 Per episode, per frame (50 Hz) and hand: EE position error |x_ee - x_target| (m); EE
 orientation error, the geodesic angle between the hand's and the reference hand's

@@ -165,6 +165,23 @@ def curve_csv(curve: list[dict]) -> str:
     return buf.getvalue()
 
 
+def pooled_evaluation(results: list[dict]) -> dict | None:
+    """The evaluations pooled (``pool_results``), overall and per clip; None without any."""
+    if not results:
+        return None
+    clips = list(dict.fromkeys(c for r in results for c in r.get("per_clip", {})))
+    return {**pool_results(results),
+            "per_clip": {c: pool_results([r["per_clip"][c] for r in results if c in r.get("per_clip", {})])
+                         for c in clips}}
+
+
+def _eval_row(name: str, r: dict) -> str:
+    lo, hi = r["fall_rate_ci95"]
+    return (f"| {name} | {r['episodes']:,} | {r['falls']} | {r['fall_rate']:.3f} ({lo:.3f}-{hi:.3f}) | "
+            f"{r['ee_pos_rmse_m']:.4f} | {r['ee_rot_err_rad']:.3f} | {r['ee_jerk_rms']:.4g} | "
+            f"{r['joint_rmse_rad']:.3f} | {r['ee_lost_rate']:.3f} |")
+
+
 def card_markdown(card: dict) -> str:
     """CARD.md: at most about a hundred lines, the rest is in card.json and curve.csv."""
     i, pooled, p = card["interface"], card.get("pooled_eval"), card["provenance"]
@@ -188,13 +205,14 @@ def card_markdown(card: dict) -> str:
               f"- Continue: `{card['continue']}`.",
               "- Learning curve: `curve.csv`; the recipe: `config.yaml` (its `schedule` gives the phases)."]
     if pooled:
-        lo, hi = pooled["fall_rate_ci95"]
-        lines += ["", "## Evaluation", "", f"`{card['eval_command']}`, pooled over {pooled['evaluations']} runs:", "",
-                  "| episodes | falls | fall rate (Wilson 95%) | EE position RMSE m | EE orientation error rad | "
-                  "EE jerk RMS m/s^3 | joint RMSE rad | hand lost rate |", "|---:|---:|---|---:|---:|---:|---:|---:|",
-                  f"| {pooled['episodes']:,} | {pooled['falls']} | {pooled['fall_rate']:.3f} ({lo:.3f}-{hi:.3f}) | "
-                  f"{pooled['ee_pos_rmse_m']:.4f} | {pooled['ee_rot_err_rad']:.3f} | {pooled['ee_jerk_rms']:.4g} | "
-                  f"{pooled['joint_rmse_rad']:.3f} | {pooled['ee_lost_rate']:.3f} |"]
+        lines += ["", "## Evaluation", "", f"`{card['eval_command']}`, {pooled['evaluations']} runs pooled (every "
+                  "frame of every episode; hands against their impedance targets; a fall: the pelvis height or "
+                  "tilt left the reference's):", "",
+                  "| clip | episodes | falls | fall rate (Wilson 95%) | EE position RMSE m | EE orientation error "
+                  "rad | EE jerk RMS m/s^3 | joint RMSE rad | hand lost rate |",
+                  "|---|---:|---:|---|---:|---:|---:|---:|---:|"]
+        lines += [_eval_row(c, r) for c, r in pooled["per_clip"].items()]
+        lines.append(_eval_row("**all**", pooled))
     return "\n".join(lines) + "\n"
 
 
@@ -217,7 +235,7 @@ def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = Non
         "shipped_from": (f"the mean of {len(its)} saves of `{run}` ({its[0]}-{its[-1]})" if its
                          else f"`{sources[-1]}`"),
         "interface": interface(cfg), "provenance": provenance(), "curve": curve,
-        "pooled_eval": pool_results(results) if results else None, "eval": results,
+        "pooled_eval": pooled_evaluation(results), "eval": results,
         "eval_command": eval_command or "ceer-eval tracking --policy " + str(out),
         "reproduce": f"ceer-train stage={cfg.stage.name} && python -m ceer_rl.ship --run runs/{cfg.stage.name}/"
                      f"default --out {out}",

@@ -67,7 +67,7 @@ class Component:
 @dataclass(frozen=True)
 class EnvCfg:
     observations: Mapping[str, Mapping[str, ObsTerm]]
-    """Observation groups (names from shared/DESIGN.md) to their terms."""
+    """Observation groups (``proprio``, ``command_ee``, ``ref_joints``, ``privileged``) to their terms."""
     rewards: Mapping[str, Term]
     terminations: Mapping[str, TerminationTerm]
     reset: Term

@@ -106,13 +106,23 @@ def test_fall_penalty_weight_reaches_env_and_fires_on_falls():
     assert fell > 0
 
 
-def test_failed_episodes_feed_the_adaptive_bins():
-    env = make_vec_env("CEER/G1Track-v0", num_envs=16, seed=0, nthread=1)
+@pytest.mark.parametrize("bin_failures, steps", [("default", 60), (None, 30)])
+def test_failed_episodes_feed_the_adaptive_bins(bin_failures, steps):
+    """The shipped default (``task.motion.bin_failures``: the fall terms) lets only falls feed the
+    bins, so a stray hand (``ee_deviation``) alone does not; None: every failure termination does."""
+    task = None if bin_failures == "default" else {"motion": {"bin_failures": bin_failures}}
+    env = make_vec_env("CEER/G1Track-v0", num_envs=16, seed=0, nthread=1, task=task)
     env.reset(seed=0)
     lib = env.components["motion"].library
     assert lib.bin_failure_rate.sum() == 0.0
-    for _ in range(30):  # zero actions: the robots fall, episodes fail
+    fell = 0
+    for _ in range(steps):  # zero actions: the robots fall, episodes fail
         env.step(np.zeros((16, 29), np.float32))
+        masks = env.terminations.masks
+        fell += int((env.terminated & (masks["anchor_height"] | masks["anchor_orientation"]) | env.unstable).sum())
+        if bin_failures == "default" and fell == 0:
+            assert lib.bin_failure_rate.sum() == 0.0  # no fall yet: nothing fed the bins
+    assert bin_failures is None or fell > 0
     assert lib.bin_failure_rate.sum() > 0.0
 
 

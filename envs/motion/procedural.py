@@ -22,8 +22,7 @@ three phases of ``BALANCED_STEP_PHASES``), and the centre of mass (CoM) follows 
 inverted pendulum's path for it (``balance.lipm_com_from_zmp``) by moving the pelvis. So a
 reach moves the hips back, and a step moves the CoM before the foot lifts. Unbalanced clips'
 ZMP leaves the support polygon in 7-30 % of the frames (``ceer-motions inspect``), balanced
-ones' in under 3 %. It is off by default because the shipped teacher, trained on unbalanced
-clips, falls more on balanced ones (BENCHMARKS.md, "Balanced procedural references").
+ones' in under 3 %. The shipped teacher trains on unbalanced clips (the default).
 
 Every 20 ms frame runs a few IK iterations from the previous solution with the feet
 as high-weight frame tasks (planted), the pelvis (which carries the CoM when balanced),
