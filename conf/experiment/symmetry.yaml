@@ -1,3 +1,5 @@
 # @package _global_
-# Left-right mirrored copies of every minibatch (docs/experiments: not part of any shipped recipe).
+# Left-right mirrored copies of every minibatch in PPO (rsl-rl's symmetry augmentation): not yet measured
+# against the shipped recipe.
 symmetry: true
+run_name: symmetry
