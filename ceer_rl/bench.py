@@ -28,6 +28,7 @@ import mujoco
 import numpy as np
 
 from ceer_envs import make_vec_env
+from ceer_envs.atomic import write_text_atomic
 from ceer_robots.g1 import compile_g1
 
 STAGE_TASKS = {"stand": "CEER/G1Stand-v0", "teacher": "CEER/G1Track-v0"}
@@ -210,9 +211,7 @@ def write_benchmarks(lines: list[str], path: Path, stage: str = "stand") -> None
     head, rest = text.split(begin, 1)
     _, tail = rest.split(end, 1)
     new = f"{head}{begin}\n" + "\n".join(lines) + f"\n{end}{tail}"
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(new)
-    os.replace(tmp, path)
+    write_text_atomic(path, new)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -34,7 +34,7 @@ def bins_report(policy: Path, top: int = 10) -> dict:
     order = np.argsort(-share, kind="stable")[:top]
     return {
         "checkpoint": str(ckpt), "iteration": checkpoint_iteration(state), "uniform_ratio": motion.bin_uniform_ratio,
-        "group_shares": dict(motion.bin_group_shares),
+        "group_shares": dict(motion.bin_group_shares or {}),
         "bins": int(len(rate)), "clips": len(names),
         "always_failing_bins": int(failing.sum()), "always_failing_share": float(p[failing].sum()),
         "top_clips": [{"clip": names[i], "bins": int(counts[i]), "mean_failure_rate": float(mean_rate[i]),

@@ -14,18 +14,16 @@ folders of clips, any npz in the format (not only the library's); ``--split trai
 instead: the floor clips of that split in ``motion_data/manifest.yaml`` (fetched and
 retargeted into the library by ``make assets``). ``--episodes``:
 rollouts in total, spread over the clips in turn, each from the clip's start to its
-end or a fall. A fall: the pelvis height or tilt is off the reference's (the training
-terminations ``anchor_height``, ``anchor_orientation``) or the simulation went unstable;
-the hand and foot deviation terminations of training are off, so a stray hand is measured
-(``ee_lost_rate``: episodes with a hand > 0.4 m from its target) rather than ending the
-episode. Each episode's end reason is counted in ``ends``. Pushes ``default``: the spring
-forces and the pelvis kicks of the task's defaults, whatever ``force_mode_probs``,
-``force_cfg`` or ``push_speed_m_s`` a run trained with; ``springs`` or ``kicks``: only one of
-them; ``off``: neither. Evaluation has no
-observation noise and no domain randomisation. Each fall is listed in ``falls`` with what
-pushed the robot in the 1.5 s before it (peak spring force per point, the last kick), and
-``fall_causes`` counts them by cause; ``falls_pelvis`` counts them by whether the pelvis sank
-below the reference's height or stayed above a reference that went down.
+end or a fall. The episodes run in the tracking task's evaluation variant
+(``ceer_envs.tasks.track_eval``): no observation noise, no randomisation, the training's hand
+and foot deviation terminations off (a stray hand counts in ``ee_lost_rate``: a hand > 0.4 m
+from its target), and a fall (the pelvis height or tilt off the reference's, or an unstable
+simulation) the only early end. ``--pushes default``: the evaluation's fixed spring forces and
+pelvis kicks, whatever a run trained with; ``springs`` or ``kicks``: only one of them; ``off``:
+neither. Each episode's end reason is counted in ``ends``; each fall is listed in ``falls``
+with what pushed the robot in the 1.5 s before it (peak spring force per point, the last kick),
+``fall_causes`` counts them by cause and ``falls_pelvis`` by whether the pelvis sank below the
+reference's height or stayed above a reference that went down.
 Prints a markdown table; writes ``DIR/results.json`` atomically.
 """
 

@@ -17,7 +17,7 @@ def replacing(path: str | os.PathLike) -> Iterator[Path]:
     ``path`` (readers see the old file or the new one, never a part); on an error it is removed."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")  # the suffix kept: writers pick formats by it
     try:
         yield tmp
         with open(tmp, "rb") as f:

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ceer_envs import math_np
+from ceer_envs.atomic import replacing
 from ceer_robots.g1 import EE_SITES
 
 if TYPE_CHECKING:
@@ -139,13 +140,11 @@ def write_command_csv(path: str | os.PathLike, t_s: np.ndarray, commands: np.nda
     if commands.ndim != 2 or commands.shape[1] != COMMAND_DIM or t_s.shape != (commands.shape[0],):
         raise ValueError(f"write_command_csv: expected t (T,) and commands (T, {COMMAND_DIM}), "
                          f"got {t_s.shape} and {commands.shape}")
-    tmp = path.with_name(f".{path.name}.tmp")
-    with tmp.open("w", newline="") as f:
+    with replacing(path) as tmp, tmp.open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(("t", *COLUMNS))
         for ti, row in zip(t_s, commands, strict=True):
             w.writerow([f"{ti:.6f}", *(f"{v:.9g}" for v in row)])
-    os.replace(tmp, path)
     return path
 
 

@@ -37,7 +37,7 @@ def test_average_of_three_saves(run, tmp_path):
     assert ck["actor_state_dict"]["obs_normalizer.count"].item() == 2000
     assert ck["iter"] == 200 and ck["optimizer_state_dict"] == {"it": 200} and ck["env_state"] == {"motion": 200}
     assert ck["averaged_from"] == [100, 150, 200]
-    assert not list(out.glob(".*.tmp"))
+    assert not list(out.glob(".*.tmp*"))
 
 
 def test_bad_ranges_and_runs_are_named_and_write_nothing(run, tmp_path, capsys):

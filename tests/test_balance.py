@@ -108,4 +108,4 @@ def test_inspect_reports_the_zmp_balance(tmp_path, capsys):
     assert row["zmp_outside_fraction"] == 0.0
     assert row["zmp_margin_p5_cm"] == pytest.approx(100 * support_margin_m(clip, kin)[0], abs=0.05)
     assert "ZMP outside support" in capsys.readouterr().out
-    assert not list(tmp_path.glob(".*.tmp"))  # written atomically, nothing left behind
+    assert not list(tmp_path.glob(".*.tmp*"))  # written atomically, nothing left behind

@@ -7,6 +7,8 @@ from hydra import compose, initialize_config_module
 from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 
+from ceer_conf import TASK_OPTIONS
+from ceer_envs.registry import TASKS
 from ceer_rl.config import make_env, runner_cfg, task_of
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
@@ -33,8 +35,6 @@ def _tiny_teacher(*motions):
 
 
 def test_there_are_configs():
-    from ceer_conf import TASK_OPTIONS
-
     assert {g for g, _ in GROUP_OPTIONS} >= {"stage", "algo", "ablation", "experiment"}
     assert set(TASK_OPTIONS) == {"g1_stand", "g1_track"}  # the typed `task` group (ConfigStore, not yaml)
     assert not (CONF / "reward").exists() and not (CONF / "env").exists()  # both are `task` now
@@ -51,24 +51,19 @@ def test_no_force_ablation_turns_the_forces_off():
 
 @pytest.mark.parametrize("group, option", GROUP_OPTIONS)
 def test_every_config_composes(group, option):
-    # the ablations switch off the tracking task's forces or randomisation: the teacher stage's
-    cfg = _compose([TRACK_STAGE, f"{group}={option}"] if group == "ablation" else [f"{group}={option}"])
+    # ablations and experiments are deltas of the tracking task's settings: on the teacher stage
+    global_delta = group in ("ablation", "experiment")
+    cfg = _compose([TRACK_STAGE, f"{group}={option}"] if global_delta else [f"{group}={option}"])
     if group == "stage":
         assert cfg.stage.name == option
-    elif group not in ("ablation", "experiment"):  # global deltas, with no key of their own
+    elif not global_delta:  # global deltas have no key of their own
         assert cfg[group] is not None
     assert runner_cfg(cfg)["algorithm"]["class_name"] == "PPO"
-    task = task_of(cfg)  # the typed settings of the stage's task
-    from ceer_envs.registry import TASKS
-
-    assert isinstance(task, TASKS[cfg.stage.task].settings)
+    assert isinstance(task_of(cfg), TASKS[cfg.stage.task].settings)  # the typed settings of the stage's task
 
 
 @pytest.mark.parametrize("stage, option", [("stand", "g1_stand"), ("teacher", "g1_track")])
 def test_each_stage_selects_its_typed_task(stage, option):
-    from ceer_conf import TASK_OPTIONS
-    from ceer_envs.registry import TASKS
-
     cfg = _compose([f"stage={stage}"])
     assert TASK_OPTIONS[option] == cfg.stage.task
     assert OmegaConf.get_type(cfg.task) is TASKS[cfg.stage.task].settings

@@ -78,7 +78,8 @@ def _mirrored_state(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.
 def test_mirrored_world_observes_the_mirrored_observations():
     """World 1 starts in the mirror image of world 0 and gets the mirrored actions: after
     the histories have filled, its observations are world 0's, mirrored."""
-    env = make_vec_env("CEER/G1Stand-v0", num_envs=2, seed=0, nthread=1, push_speed_m_s=0.0, obs_noise=False)
+    env = make_vec_env("CEER/G1Stand-v0", num_envs=2, seed=0, nthread=1, obs_noise=False,
+                       task={"pushes": {"speed_m_s": 0.0}})
     env.reset(seed=0)
     rng = np.random.default_rng(3)
     q = env.sim.qpos[0].copy()
@@ -127,8 +128,10 @@ def test_tracking_observations_of_a_mirrored_world_on_the_mirrored_clip(tmp_path
 
     clip = ProceduralGenerator(G1Kinematics.shared()).generate(3.0, seed=5)
     paths = [save_motion(clip, tmp_path / "a.npz"), save_motion(mirror_clip(clip), tmp_path / "b.npz")]
-    env = make_vec_env("CEER/G1Track-v0", num_envs=2, seed=0, nthread=1, motions=[str(p) for p in paths],
-                       split=None, forces=False, randomize=False, push_speed_m_s=0.0, obs_noise=False)
+    env = make_vec_env("CEER/G1Track-v0", num_envs=2, seed=0, nthread=1, obs_noise=False,
+                       task={"motion": {"motions": [str(p) for p in paths], "split": None, "extra_motions": []},
+                             "forces": {"enabled": False}, "randomization": {"enabled": False},
+                             "pushes": {"speed_m_s": 0.0}})
     env.reset(seed=0)
     m = env.components["motion"]
     m.clip_ids[:] = [0, 1]
@@ -159,8 +162,8 @@ def test_the_library_can_hold_the_mirrored_clips_too(tmp_path):
     clip.name = "reach"
     (tmp_path / "proc").mkdir()
     path = save_motion(clip, tmp_path / "proc" / "reach.npz")
-    env = make_vec_env("CEER/G1Track-v0", num_envs=2, seed=0, nthread=1, motions=[str(path)], split=None,
-                       mirrored_clips=True)
+    env = make_vec_env("CEER/G1Track-v0", num_envs=2, seed=0, nthread=1,
+                       task={"motion": {"motions": [str(path)], "split": None, "extra_motions": [], "mirrored": True}})
     lib = env.components["motion"].library
     assert lib.names == ["reach", "reach_mirrored"] and lib.groups == ["proc", "proc"]
     np.testing.assert_allclose(lib.arrays["joint_pos"][lib.starts[1]:],

@@ -43,7 +43,7 @@ def test_train_then_resume(tmp_path):
     assert latest_checkpoint(run).name == "model_3.pt"
     state = load_checkpoint(run / "model_3.pt")
     assert state["iter"] == 3 and "optimizer_state_dict" in state
-    assert not list(run.glob(".*.tmp"))  # atomic writes leave no temporaries
+    assert not list(run.glob(".*.tmp*"))  # atomic writes leave no temporaries
     done = _train(run, 4)
     assert "nothing to do" in done.stdout
     # the average of its saves is a checkpoint that training resumes from

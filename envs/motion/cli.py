@@ -13,11 +13,10 @@
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 from pathlib import Path
 
+from ceer_envs.atomic import write_json_atomic
 from ceer_envs.command import commands_from_clip, write_command_csv
 from ceer_envs.motion.clip import MotionFormatError, load_motion
 from ceer_envs.motion.manifest import build_manifest, write_manifest
@@ -199,9 +198,7 @@ def cmd_inspect(args) -> int:
     print(f"\n{len(rows)} clips, {total / 60:.1f} min; EE workspace coverage: {len(union)} of "
           f"{workspace_box_voxels()} voxels of 10 cm ({100 * len(union) / workspace_box_voxels():.1f}%)")
     if args.json:
-        tmp = args.json.with_name(f".{args.json.name}.tmp")  # atomic: a half-written report never lands
-        tmp.write_text(json.dumps({"clips": rows, "workspace_voxels": len(union)}, indent=1))
-        os.replace(tmp, args.json)
+        write_json_atomic(args.json, {"clips": rows, "workspace_voxels": len(union)})
     return 0
 
 

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ceer_envs.atomic import replacing
 from ceer_robots.g1 import JOINT_NAMES
 
 if TYPE_CHECKING:
@@ -207,8 +208,6 @@ def save_motion(clip: MotionClip, path: str | os.PathLike) -> Path:
     """Write ``clip`` to ``path`` (.npz) atomically: a temporary file renamed into place."""
     path = Path(path)
     clip.validate(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.npz")
-    np.savez_compressed(tmp, **clip.to_arrays())
-    os.replace(tmp, path)
+    with replacing(path) as tmp:
+        np.savez_compressed(tmp, **clip.to_arrays())
     return path

@@ -14,6 +14,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from ceer_envs.atomic import replacing
 from ceer_envs.motion.clip import MotionClip
 from ceer_robots.g1 import G1Options, compile_g1
 
@@ -44,10 +45,9 @@ def render_mp4(clip: MotionClip, out: Path, fps: float = 25.0, width: int = 480,
     cam = mujoco.MjvCamera()
     cam.distance, cam.elevation, cam.azimuth = 3.0, -15.0, 135.0
     out = Path(out)
-    tmp = out.with_name(f".{out.stem}.tmp.mp4")
     renderer = mujoco.Renderer(model, height, width)
     try:
-        with imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=8) as writer:
+        with replacing(out) as tmp, imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=8) as writer:
             for f in frames_to_show(clip, fps):
                 data.qpos[:] = _qpos(clip, f)
                 mujoco.mj_forward(model, data)
@@ -56,7 +56,6 @@ def render_mp4(clip: MotionClip, out: Path, fps: float = 25.0, width: int = 480,
                 writer.append_data(renderer.render())
     finally:
         renderer.close()
-    os.replace(tmp, out)
     return out
 
 

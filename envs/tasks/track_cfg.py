@@ -44,7 +44,8 @@ class MotionCfg:
     bin_uniform_ratio: float = DEFAULT_UNIFORM_RATIO
     """Share of episodes started in a uniformly drawn bin; the rest follow the bins' failure rates."""
     bin_group_shares: dict[str, float] = field(default_factory=dict)
-    """Fixed shares of the episode starts for clip folders, e.g. ``{omomo: 0.05}``."""
+    """Fixed shares of the episode starts for clip folders, e.g. ``{omomo: 0.05}`` (on the command
+    line: ``+task.motion.bin_group_shares={omomo:0.05}``, Hydra adds the keys)."""
     bin_failures: list[str] | None = field(default_factory=lambda: list(FALL_TERMS))
     """Termination terms whose episodes count as failures for the bins (None: every failure
     termination); an unstable simulation always counts."""

@@ -193,7 +193,7 @@ def adaptive_bins(env_state: dict, motion: MotionCfg, where: str = "env_state") 
     if counts.sum() != len(rate) or len(names) != len(counts):
         raise ValueError(f"{where}: {len(names)} clips with {counts.sum()} bins but {len(rate)} failure rates")
     clip_of_bin = np.repeat(np.arange(len(names)), counts)
-    shares = dict(motion.bin_group_shares)
+    shares = dict(motion.bin_group_shares or {})
     if shares and len(lib.get("clip_groups", ())) != len(names):
         raise ValueError(f"{where}: task.motion.bin_group_shares is set but the state has no clip groups")
     group_names, bin_group = bin_group_index(lib["clip_groups"], clip_of_bin) if shares else ([], None)

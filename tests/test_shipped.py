@@ -1,0 +1,22 @@
+"""The shipped checkpoints still evaluate to the numbers on their cards (slow: a full evaluation)."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+VOLATILE = ("wall_s", "policy", "motions")
+"""Fields of results.json that name the machine's paths or time, not the policy's behaviour."""
+
+
+@pytest.mark.slow
+def test_the_shipped_teacher_reproduces_its_cards_seed_3_evaluation():
+    from ceer_rl.eval import evaluate_tracking, split_clips
+
+    card = json.loads((ROOT / "checkpoints" / "teacher" / "card.json").read_text())
+    expected = next(r for r in card["eval"] if r["seed"] == 3)
+    result = json.loads(json.dumps(evaluate_tracking(ROOT / "checkpoints" / "teacher", split_clips("held_out"),
+                                                     "default", episodes=45, seed=3, num_envs=45)))
+    assert {k: v for k, v in result.items() if k not in VOLATILE} == \
+        {k: v for k, v in expected.items() if k not in VOLATILE}
