@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from ceer_envs.atomic import copy_atomic
-from ceer_rl.rsl_adapter import atomic_torch_save, average_checkpoints
+from ceer_rl.rsl_adapter import atomic_torch_save, average_checkpoints, save_path
 
 
 def save_paths(run: Path, first: int, last: int, every: int) -> list[Path]:
@@ -26,7 +26,7 @@ def save_paths(run: Path, first: int, last: int, every: int) -> list[Path]:
         raise ValueError(f"--first {first} --last {last} --every {every}: expected first <= last and every > 0")
     if (last - first) % every:
         raise ValueError(f"--last {last} is not --first {first} plus a multiple of --every {every}")
-    paths = [Path(run) / f"model_{it}.pt" for it in range(first, last + 1, every)]
+    paths = [save_path(run, it) for it in range(first, last + 1, every)]
     missing = [p.name for p in paths if not p.exists()]
     if missing:
         raise FileNotFoundError(f"{run}: {len(missing)} of {len(paths)} saves are missing (first: {missing[0]})")
@@ -45,7 +45,7 @@ def write_average(runs: Path | list[Path], first: int, last: int, every: int, ou
         raise FileNotFoundError(f"{config}: the run's resolved config is needed beside the average")
     # everything but the networks comes from the first run's last save
     ckpt = average_checkpoints([p for paths in per_run for p in paths], base=len(per_run[0]) - 1)
-    dst = Path(out) / f"model_{last}.pt"
+    dst = save_path(out, last)
     atomic_torch_save(ckpt, dst)
     copy_atomic(config, Path(out) / "config.yaml")
     return dst

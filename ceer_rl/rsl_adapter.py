@@ -250,6 +250,11 @@ class CeerRunner(OnPolicyRunner):
                 "entropy_coef": self.alg.entropy_coef}
 
 
+def save_path(run_dir: Path, iteration: int) -> Path:
+    """Where rsl-rl's runner saves the checkpoint of ``iteration`` in ``run_dir``."""
+    return Path(run_dir) / f"model_{iteration}.pt"
+
+
 def latest_checkpoint(run_dir: Path) -> Path | None:
     """The ``model_<it>.pt`` with the highest iteration in ``run_dir``, or None."""
     best: tuple[int, Path] | None = None

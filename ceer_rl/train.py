@@ -30,6 +30,7 @@ from ceer_rl.rsl_adapter import (
     load_networks,
     make_runner,
     resume,
+    save_path,
 )
 
 
@@ -76,7 +77,7 @@ def train(cfg: DictConfig) -> Path:
                 task = task_of(phase_cfg)
                 runner.swap_env(make_env(cfg, task=task, seed=_env_seed(cfg, phase)))
             if entering and phase.average_iterations():
-                saves = [run_dir / f"model_{i}.pt" for i in phase.average_iterations()]
+                saves = [save_path(run_dir, i) for i in phase.average_iterations()]
                 missing = [p.name for p in saves if not p.is_file()]
                 if missing:
                     raise FileNotFoundError(f"schedule[{phase.index}].average_saves: {run_dir} lacks {missing[0]} "

@@ -213,4 +213,4 @@ def make_motion_reference(cfg: MotionCfg):
         skip_categories=tuple(cfg.skip_categories), mirrored=cfg.mirrored,
         failure_terms=None if cfg.bin_failures is None else tuple(cfg.bin_failures),
         uniform_ratio=cfg.bin_uniform_ratio, extra_motions=cfg.extra_motions,
-        group_shares=dict(cfg.bin_group_shares or {}) or None)
+        group_shares=dict(cfg.bin_group_shares) or None)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from ceer_envs import mirror as mir
@@ -63,3 +64,11 @@ class ObservationsCfg:
         for name in ("joint_pos_history", "action_history"):
             if getattr(self, name) < 1:
                 raise ValueError(f"task.observations.{name}: {getattr(self, name)}; expected at least 1")
+
+
+class RewardWeights:
+    """Base of a task's reward settings: every ``float`` field is the weight of the reward term of
+    that name (other fields are the terms' parameters)."""
+
+    def weights(self) -> dict[str, float]:
+        return {f.name: float(getattr(self, f.name)) for f in dataclasses.fields(self) if f.type in ("float", float)}

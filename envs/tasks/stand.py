@@ -10,14 +10,14 @@ from ceer_envs.mdp import events
 from ceer_envs.mdp import observations as obs
 from ceer_envs.mdp import rewards as rew
 from ceer_envs.mdp import terminations as term
-from ceer_envs.tasks.common import ObservationsCfg, PushCfg, proprio_group
+from ceer_envs.tasks.common import ObservationsCfg, PushCfg, RewardWeights, proprio_group
 from ceer_envs.terms import ObsTerm, Term, TerminationTerm, with_weights
 
 STAND_ROOT_HEIGHT_M = 0.75
 
 
 @dataclass
-class StandRewardsCfg:
+class StandRewardsCfg(RewardWeights):
     """Weight of each reward term (``r = sum w_k f_k dt``; 0 switches a term off)."""
 
     alive: float = 2.0
@@ -31,9 +31,6 @@ class StandRewardsCfg:
     torque: float = -1.0e-5
     joint_limit: float = -1.0
     termination: float = -50.0
-
-    def weights(self) -> dict[str, float]:
-        return {k: float(v) for k, v in vars(self).items()}
 
 
 @dataclass

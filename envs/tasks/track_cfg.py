@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from ceer_envs.mdp.forces import POINT_NAMES, ForceCfg
 from ceer_envs.mdp.randomization import RandomizationCfg
 from ceer_envs.motion.library import DEFAULT_UNIFORM_RATIO
-from ceer_envs.tasks.common import ObservationsCfg, PushCfg
+from ceer_envs.tasks.common import ObservationsCfg, PushCfg, RewardWeights
 
 FALL_TERMS = ("anchor_height", "anchor_orientation")
 """The one definition of a fall: the episode ended because the pelvis height or tilt left the
@@ -58,7 +58,7 @@ class MotionCfg:
 
 
 @dataclass
-class TrackRewardsCfg:
+class TrackRewardsCfg(RewardWeights):
     """Weight of each reward term (``r = sum w_k f_k dt``; 0 switches a term off)."""
 
     ee_impedance: float = 1.0
@@ -90,10 +90,6 @@ class TrackRewardsCfg:
         if unknown or not self.force_excess_points:
             raise ValueError(f"task.rewards.force_excess_points: {list(self.force_excess_points)}; expected a "
                              f"non-empty list of {', '.join(POINT_NAMES)}")
-
-    def weights(self) -> dict[str, float]:
-        """The term weights by name (every field but the term parameters)."""
-        return {k: float(v) for k, v in vars(self).items() if k != "force_excess_points"}
 
 
 @dataclass
