@@ -6,15 +6,20 @@ Order of the 16 numbers (``COLUMNS``):
     left_x, left_y, left_z, left_rx, left_ry, left_rz,
     right_x, right_y, right_z, right_rx, right_ry, right_rz
 
-* ``root_x, root_y`` (m) and ``root_yaw`` (rad, wrapped to [-pi, pi)): the root target in
-  the robot's *current* heading frame (origin at the current pelvis, rotated by the
-  current pelvis yaw only). ``root_z`` (m): absolute pelvis height of the target.
-* each hand: position (m) and orientation as a rotation vector (rad) in the heading
-  frame of the *root target* (origin at the target pelvis position, yaw-only rotation).
+* ``root_x, root_y`` (m) and ``root_yaw`` (rad, wrapped to [-pi, pi)): the root target's
+  motion over the next ``ROOT_HORIZON_S`` (1 s), in the robot's current heading frame
+  (yaw-only rotation of the pelvis): where the pelvis should be, and how much it should have
+  turned, one horizon from now. It is velocity-like (m and rad per second, averaged over the
+  horizon): what a joystick, a VR rig or a waypoint tracker gives. ``root_z`` (m): the
+  absolute pelvis height of the target now.
+* each hand: position (m) and orientation as a rotation vector (rad) in the heading frame of
+  the root target now (origin at the target pelvis, yaw-only rotation).
 
-From a clip (:func:`commands_from_clip`) the "current" robot is the clip's own previous
-frame, so the root part is the per-frame root displacement; in the env it is the
-simulated robot. 50 Hz. A command file is a CSV with the header ``t`` + ``COLUMNS``.
+From a clip (:func:`commands_from_clip`) the root part of frame k is the clip's pelvis motion
+from frame k to frame k + 50 (clamped at the clip's last frame, where the reference stands
+still), seen in frame k's heading. The env (``CEER/G1Track-v0``'s ``command_ee``) uses the same
+definition on its reference, whose heading is the robot's (it is anchored at the robot's
+pelvis every step). 50 Hz. A command file is a CSV with the header ``t`` + ``COLUMNS``.
 """
 
 from __future__ import annotations
@@ -40,6 +45,8 @@ COLUMNS: tuple[str, ...] = (
     "right_x", "right_y", "right_z", "right_rx", "right_ry", "right_rz",
 )
 COMMAND_DIM = len(COLUMNS)
+ROOT_HORIZON_S = 1.0
+"""The horizon of the command's root part (s): the root target's motion over the next second."""
 
 
 @dataclass(frozen=True)
@@ -84,37 +91,49 @@ def heading_quat(quat_w: np.ndarray) -> np.ndarray:
     return math_np.quat_from_yaw(math_np.yaw_from_quat(quat_w))
 
 
+def root_motion_h(root_pos_w: np.ndarray, root_quat_w: np.ndarray, future_pos_w: np.ndarray,
+                  future_quat_w: np.ndarray) -> np.ndarray:
+    """The root's motion from a pose to a later one, in the first pose's heading frame:
+    (dx, dy, dyaw) in m, m and rad (yaw wrapped to [-pi, pi)). Shapes (N, 3), (N, 4) x 2 -> (N, 3)"""
+    out = np.empty((root_pos_w.shape[0], 3))
+    out[:, 0:2] = math_np.quat_rotate_inverse(heading_quat(root_quat_w), future_pos_w - root_pos_w)[:, 0:2]
+    out[:, 2] = math_np.wrap_angle(math_np.yaw_from_quat(future_quat_w) - math_np.yaw_from_quat(root_quat_w))
+    return out
+
+
 def ee_root_command(
-    target_root_pos_w: np.ndarray,
-    target_root_quat_w: np.ndarray,
+    root_pos_w: np.ndarray,
+    root_quat_w: np.ndarray,
+    root_motion: np.ndarray,
     hand_pos_w: np.ndarray,
     hand_quat_w: np.ndarray,
-    current_root_pos_w: np.ndarray,
-    current_root_quat_w: np.ndarray,
 ) -> np.ndarray:
-    """Batched commands. Shapes: root (N, 3)/(N, 4); hands (N, 2, 3)/(N, 2, 4), left first.
+    """Batched commands from the root target now (pos (N, 3), quat (N, 4)), its motion over the
+    horizon (:func:`root_motion_h`, (N, 3)) and the hands ((N, 2, 3), (N, 2, 4), left first).
 
     Returns: (N, 16) in ``COLUMNS`` order.
     """
-    n = target_root_pos_w.shape[0]
+    n = root_pos_w.shape[0]
     out = np.empty((n, COMMAND_DIM))
-    cur_h = heading_quat(current_root_quat_w)
-    delta = target_root_pos_w - current_root_pos_w
-    out[:, 0:2] = math_np.quat_rotate_inverse(cur_h, delta)[:, 0:2]
-    out[:, 2] = target_root_pos_w[:, 2]
-    yaw_delta = math_np.yaw_from_quat(target_root_quat_w) - math_np.yaw_from_quat(current_root_quat_w)
-    out[:, 3] = math_np.wrap_angle(yaw_delta)
-    tgt_h = heading_quat(target_root_quat_w)
+    out[:, 0:2] = root_motion[:, 0:2]
+    out[:, 2] = root_pos_w[:, 2]
+    out[:, 3] = root_motion[:, 2]
+    tgt_h = heading_quat(root_quat_w)
     for k in range(2):
-        rel = math_np.quat_rotate_inverse(tgt_h, hand_pos_w[:, k] - target_root_pos_w)
+        rel = math_np.quat_rotate_inverse(tgt_h, hand_pos_w[:, k] - root_pos_w)
         rot = math_np.quat_to_rotvec(math_np.quat_mul(math_np.quat_conj(tgt_h), hand_quat_w[:, k]))
         out[:, 4 + 6 * k: 7 + 6 * k] = rel
         out[:, 7 + 6 * k: 10 + 6 * k] = rot
     return out
 
 
+def horizon_frames(fps: float) -> int:
+    """Frames of a clip at ``fps`` in ``ROOT_HORIZON_S``."""
+    return int(round(ROOT_HORIZON_S * fps))
+
+
 def commands_from_clip(clip: MotionClip, kinematics: G1Kinematics | None = None) -> np.ndarray:
-    """The (T, 16) commands of a clip; frame 0 uses itself as the current robot."""
+    """The (T, 16) commands of a clip (see the module docstring)."""
     from ceer_envs.motion import G1Kinematics
 
     kin = kinematics or G1Kinematics.shared()
@@ -123,9 +142,9 @@ def commands_from_clip(clip: MotionClip, kinematics: G1Kinematics | None = None)
     fk = kin.forward(clip.root_pos_w, clip.root_quat_w, clip.joint_pos, sites=sites)
     hand_pos = np.stack([fk["site_pos_w"][s] for s in sites], axis=1)
     hand_quat = np.stack([fk["site_quat_w"][s] for s in sites], axis=1)
-    prev = np.concatenate(([0], np.arange(clip.num_frames - 1)))
-    return ee_root_command(clip.root_pos_w, clip.root_quat_w, hand_pos, hand_quat,
-                           clip.root_pos_w[prev], clip.root_quat_w[prev])
+    future = np.minimum(np.arange(clip.num_frames) + horizon_frames(clip.fps), clip.num_frames - 1)
+    motion = root_motion_h(clip.root_pos_w, clip.root_quat_w, clip.root_pos_w[future], clip.root_quat_w[future])
+    return ee_root_command(clip.root_pos_w, clip.root_quat_w, motion, hand_pos, hand_quat)
 
 
 class CommandFileError(ValueError):

@@ -167,6 +167,11 @@ class MotionReference(Component):
     def ended(self) -> np.ndarray:
         return self.library.ended(self.clip_ids, self.times_s)
 
+    def future_root_w(self, horizon_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The raw reference pelvis ``horizon_s`` ahead (clamped at each clip's end): position
+        (N, 3) and quaternion (N, 4), in the clip's frame (as ``frame``)."""
+        return self.library.root_at(self.clip_ids, self.times_s + horizon_s)
+
     def log(self, env: CeerVectorEnv) -> dict[str, float]:
         """Training: the adaptive bins' failure rate per clip folder (motion source)."""
         if self.playlist is not None:

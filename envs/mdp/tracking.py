@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ceer_envs import math_np
-from ceer_envs.command import ee_root_command
+from ceer_envs.command import ROOT_HORIZON_S, ee_root_command, root_motion_h
 from ceer_envs.mdp import state
 from ceer_envs.mdp.forces import POINT_NAMES
 
@@ -79,14 +79,16 @@ def ee_pos_error_h(env: CeerVectorEnv) -> np.ndarray:
 
 
 def command_ee(env: CeerVectorEnv) -> np.ndarray:
-    """The 16-D EE-root command of the anchored reference, seen from the simulated robot.
-
-    Hand orientations are the wrist-yaw bodies' (the EE sites carry no rotation of their own).
+    """The 16-D EE-root command of the reference (``ceer_envs.command``): the reference pelvis's
+    motion over the next ``ROOT_HORIZON_S`` in its heading (the robot's: the reference is anchored
+    at the robot's pelvis), its height, and the reference hands in the anchored pelvis's heading
+    frame. Hand orientations are the wrist-yaw bodies' (the EE sites carry no rotation of their own).
     """
     m, f = env.components["motion"], env.components["forces"]
     hand_quat = np.stack([m.body_quat_target_w[:, b] for b in f.body_ids[:2] - 1], axis=1)
-    return ee_root_command(m.body_pos_target_w[:, 0], m.body_quat_target_w[:, 0], f.x_ref_w[:, :2], hand_quat,
-                           state.root_pos_w(env), state.root_quat_w(env))
+    future_pos, future_quat = m.future_root_w(ROOT_HORIZON_S)
+    motion = root_motion_h(m.frame.body_pos_w[:, 0], m.frame.body_quat_w[:, 0], future_pos, future_quat)
+    return ee_root_command(m.body_pos_target_w[:, 0], m.body_quat_target_w[:, 0], motion, f.x_ref_w[:, :2], hand_quat)
 
 
 # -------------------------------------------------------------------------- rewards

@@ -202,14 +202,17 @@ class MotionLibrary:
         a = self.failure_ema
         self.bin_failure_rate[seen] = (1 - a) * self.bin_failure_rate[seen] + a * fails[seen] / count[seen]
 
-    def frame(self, clip_ids: np.ndarray, times_s: np.ndarray) -> MotionFrame:
-        """Interpolated reference at ``times_s`` (clamped to each clip's end)."""
+    def _frame_index(self, clip_ids, times_s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The frames (global indices) around ``times_s`` in each clip and the weight of the later one."""
         clip_ids = np.asarray(clip_ids)
         f = np.clip(np.asarray(times_s, dtype=float), 0.0, self.durations_s[clip_ids]) * self.fps
         i0 = np.minimum(np.floor(f).astype(int), self.lengths[clip_ids] - 1)
         i1 = np.minimum(i0 + 1, self.lengths[clip_ids] - 1)
-        a = f - i0
-        g0, g1 = self.starts[clip_ids] + i0, self.starts[clip_ids] + i1
+        return self.starts[clip_ids] + i0, self.starts[clip_ids] + i1, f - i0
+
+    def frame(self, clip_ids: np.ndarray, times_s: np.ndarray) -> MotionFrame:
+        """Interpolated reference at ``times_s`` (clamped to each clip's end)."""
+        g0, g1, a = self._frame_index(clip_ids, times_s)
         out = {}
         for key in _POS_KEYS:
             arr = self.arrays[key]
@@ -218,6 +221,14 @@ class MotionLibrary:
         q = self.arrays["body_quat_w"]
         out["body_quat_w"] = math_np.quat_slerp(q[g0], q[g1], np.broadcast_to(a[:, None], q[g0].shape[:-1]))
         return MotionFrame(**out)
+
+    def root_at(self, clip_ids: np.ndarray, times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The pelvis (body 0) of :meth:`frame` alone: position (n, 3) and quaternion (n, 4)."""
+        g0, g1, a = self._frame_index(clip_ids, times_s)
+        pos = self.arrays["body_pos_w"]
+        q = self.arrays["body_quat_w"]
+        return ((1.0 - a[:, None]) * pos[g0, 0] + a[:, None] * pos[g1, 0],
+                math_np.quat_slerp(q[g0, 0], q[g1, 0], a))
 
     def ended(self, clip_ids: np.ndarray, times_s: np.ndarray) -> np.ndarray:
         return np.asarray(times_s) >= self.durations_s[np.asarray(clip_ids)]
