@@ -38,6 +38,7 @@ import numpy as np
 from omegaconf import DictConfig
 
 from ceer_envs.atomic import write_json_atomic
+from ceer_envs.command import COLUMNS
 from ceer_envs.mdp.motion_reference import default_manifest
 from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
 from ceer_envs.tasks import track_eval as te
@@ -46,6 +47,8 @@ from ceer_rl.metrics import FALL_WINDOW_S, SPRING_CAUSE_N, EpisodeTrace, summari
 from ceer_rl.rsl_adapter import latest_checkpoint, load_policy
 
 TRACKING_TASK = "CEER/G1Track-v0"
+ROOT_COMMAND = [COLUMNS.index(c) for c in ("root_x", "root_y", "root_yaw")]
+"""The command's root motion (``ceer_envs.command``): what root tracking is measured against."""
 PUSH_MODES = te.PUSH_MODES
 
 
@@ -103,6 +106,7 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
         reason = te.end_reasons(env)
         fell = te.is_fall(reason)
         r = te.readout(env)
+        command = env.observations()["command_ee"]
         pos_err, rot_err = r.hand_pos_err_m, r.hand_rot_err_rad
         pelvis_off_m = r.pelvis_height_m - r.ref_pelvis_height_m
         for w in range(n):
@@ -123,6 +127,9 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
             tr.ee_rot_err_rad.append(rot_err[w])
             tr.joint_err_rad.append(r.joint_pos_rad[w] - r.ref_joint_pos_rad[w])
             tr.pelvis_height_off_m.append(float(pelvis_off_m[w]))
+            tr.root_pos_w.append(r.pelvis_pos_w[w])
+            tr.root_quat_w.append(r.pelvis_quat_w[w])
+            tr.root_command.append(command[w, ROOT_COMMAND].astype(float))
         if (te.episode_ids(env) < 0).all() and done_episodes < episodes:
             break  # cannot happen: every live episode ends by its clip's end
     wall = time.perf_counter() - t0
@@ -147,11 +154,12 @@ def split_clips(split: str) -> list[Path]:
 
 def markdown_table(result: dict) -> str:
     cols = ("episodes", "ee_pos_rmse_m", "ee_pos_std_m", "ee_rot_err_rad", "ee_rot_std_rad", "ee_jerk_rms",
-            "joint_rmse_rad", "fall_rate", "ee_lost_rate")
+            "joint_rmse_rad", "root_disp_err_m", "root_yaw_err_rad", "fall_rate", "ee_lost_rate")
     lines = ["| clip | " + " | ".join(cols) + " |", "|---|" + "---:|" * len(cols)]
 
     def row(name, r):
-        cells = [f"{r[c]:.4g}" if isinstance(r[c], float) else str(r[c]) for c in cols]
+        # results.json files written before root tracking was reported lack its columns
+        cells = [f"{r[c]:.4g}" if isinstance(r.get(c), float) else str(r.get(c, "-")) for c in cols]
         return f"| {name} | " + " | ".join(cells) + " |"
 
     lines += [row(name, r) for name, r in result["per_clip"].items()]

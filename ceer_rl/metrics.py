@@ -17,6 +17,11 @@ the ``FALL_WINDOW_S`` before it (:func:`fall_context`): a spring force of at lea
 ``SPRING_CAUSE_N`` (horizontal) at some push point, a pelvis kick, both, or neither.
 ``falls_pelvis``: the falls counted by where the pelvis was against the reference's height just
 before (``below_reference``: it sank; ``above_reference``: it did not follow the reference down).
+Root tracking: at every frame k at least one command horizon H (1 s, ``ROOT_HORIZON_S``) into an
+episode, the pelvis's horizontal displacement over the last H in the heading frame of frame k - H,
+against the root part of the command of frame k - H (which asked for that motion);
+``root_disp_err_m`` is the RMS of the norm of that difference, ``root_yaw_err_rad`` the RMS of the
+yaw change's error (both pooled over the frames that have a full horizon, ``root_frames``).
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ceer_envs.command import horizon_frames, root_motion_h
 from ceer_envs.mdp.forces import POINT_NAMES  # the push points, in the order of EpisodeTrace.force_xy_n
 
 EE_LOST_M = 0.4
@@ -57,8 +63,23 @@ class EpisodeTrace:
     force_xy_n: list = field(default_factory=list)  # per frame: (3,) horizontal spring force per push point (N)
     kick_frames: list = field(default_factory=list)  # frame indices at which the pelvis was kicked
     pelvis_height_off_m: list = field(default_factory=list)  # per frame: pelvis height minus the reference's (m)
+    root_pos_w: list = field(default_factory=list)  # per frame: (3,) pelvis position
+    root_quat_w: list = field(default_factory=list)  # per frame: (4,) pelvis orientation
+    root_command: list = field(default_factory=list)  # per frame: (3,) the command's root_x, root_y, root_yaw
     fell: bool = False
     end: str = "clip_end"  # what ended the episode: clip_end or the failure termination's name
+
+    def root_errors(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per frame with a full horizon: the norm of the displacement error (m) and the yaw
+        error (rad) of the pelvis against the root command of one horizon before. Shapes (F,), (F,)"""
+        h = horizon_frames(1.0 / self.dt)
+        n = len(self.root_command)
+        if n <= h:
+            return np.zeros(0), np.zeros(0)
+        pos, quat = np.asarray(self.root_pos_w), np.asarray(self.root_quat_w)
+        achieved = root_motion_h(pos[:-h], quat[:-h], pos[h:], quat[h:])
+        err = achieved - np.asarray(self.root_command)[:-h]
+        return np.linalg.norm(err[:, 0:2], axis=-1), np.abs(np.arctan2(np.sin(err[:, 2]), np.cos(err[:, 2])))
 
     def jerk(self) -> np.ndarray:
         """Norm of the EE jerk per frame and hand (m/s^3). Shape: (T - 3, 2)"""
@@ -100,6 +121,9 @@ def summarize(traces: list[EpisodeTrace]) -> dict:
     rot = np.concatenate([np.asarray(t.ee_rot_err_rad).reshape(-1) for t in traces])
     jerk = np.concatenate([t.jerk().reshape(-1) for t in traces])
     joints = np.concatenate([np.asarray(t.joint_err_rad).reshape(-1) for t in traces])
+    root = [t.root_errors() for t in traces]
+    root_disp = np.concatenate([r[0] for r in root])
+    root_yaw = np.concatenate([r[1] for r in root])
     falls = [fall_context(t) for t in traces if t.fell]
     pelvis_offs = [f["pelvis_height_off_m"] for f in falls if f["pelvis_height_off_m"] is not None]
     return {
@@ -111,6 +135,9 @@ def summarize(traces: list[EpisodeTrace]) -> dict:
         "ee_rot_std_rad": float(np.std(rot)),
         "ee_jerk_rms": float(np.sqrt(np.mean(jerk**2))) if len(jerk) else 0.0,
         "joint_rmse_rad": float(np.sqrt(np.mean(joints**2))),
+        "root_frames": int(len(root_disp)),
+        "root_disp_err_m": float(np.sqrt(np.mean(root_disp**2))) if len(root_disp) else 0.0,
+        "root_yaw_err_rad": float(np.sqrt(np.mean(root_yaw**2))) if len(root_yaw) else 0.0,
         "fall_rate": float(np.mean([t.fell for t in traces])),
         "fall_rate_ci95": list(wilson_interval(sum(t.fell for t in traces), len(traces))),
         "ee_lost_rate": float(np.mean([np.max(t.ee_pos_err_m) > EE_LOST_M for t in traces])),
@@ -133,8 +160,14 @@ def pool_results(results: list[dict]) -> dict:
     episodes = int(sum(r["episodes"] for r in results))
     falls = int(sum(round(r["fall_rate"] * r["episodes"]) for r in results))
 
-    def rms(key: str) -> float:
-        return float(np.sqrt(np.sum(frames * np.square([r[key] for r in results])) / frames.sum()))
+    def rms(key: str, weights: np.ndarray = frames) -> float:
+        return float(np.sqrt(np.sum(weights * np.square([r[key] for r in results])) / max(weights.sum(), 1)))
+
+    root = {}
+    if all("root_frames" in r for r in results):  # results.json files written before it was reported
+        root_frames = np.array([r["root_frames"] for r in results], float)
+        root = {"root_frames": int(root_frames.sum()), "root_disp_err_m": rms("root_disp_err_m", root_frames),
+                "root_yaw_err_rad": rms("root_yaw_err_rad", root_frames)}
 
     return {
         "evaluations": len(results), "episodes": episodes, "falls": falls, "frames": int(frames.sum()),
@@ -142,5 +175,5 @@ def pool_results(results: list[dict]) -> dict:
         "ee_pos_rmse_m": rms("ee_pos_rmse_m"),
         "ee_rot_err_rad": float(np.sum(frames * [r["ee_rot_err_rad"] for r in results]) / frames.sum()),
         "ee_jerk_rms": rms("ee_jerk_rms"), "joint_rmse_rad": rms("joint_rmse_rad"),
-        "ee_lost_rate": float(sum(r["ee_lost_rate"] * r["episodes"] for r in results) / episodes),
+        "ee_lost_rate": float(sum(r["ee_lost_rate"] * r["episodes"] for r in results) / episodes), **root,
     }

@@ -305,3 +305,29 @@ def test_ceer_eval_pull_counts_falls_per_direction(tmp_path):
     assert proc.returncode == 0 and "0 falls of 2" in proc.stdout
     proc = subprocess.run([*base, "--point", "elbow"], capture_output=True, text=True)
     assert proc.returncode == 1 and "--point elbow" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_root_tracking_compares_the_last_second_with_the_command_of_then():
+    dt, n = 0.02, 60
+    t = np.arange(n) * dt
+    pos = [np.array([1.0 * ti, 0.0, 0.75]) for ti in t]  # 1 m/s along x, heading 0
+    quat = [np.array([1.0, 0.0, 0.0, 0.0])] * n
+    ok = EpisodeTrace("c", dt, root_pos_w=pos, root_quat_w=quat, root_command=[np.array([1.0, 0.0, 0.0])] * n)
+    disp, yaw = ok.root_errors()
+    assert len(disp) == n - 50  # the frames one horizon (50 frames of 20 ms) into the episode
+    np.testing.assert_allclose(disp, 0.0, atol=1e-12)
+    np.testing.assert_allclose(yaw, 0.0, atol=1e-12)
+    # asked for 0.5 m forward and 0.1 rad to the left per second: 0.5 m short, 0.1 rad off
+    slow = EpisodeTrace("c", dt, root_pos_w=pos, root_quat_w=quat, root_command=[np.array([0.5, 0.0, 0.1])] * n)
+    disp, yaw = slow.root_errors()
+    np.testing.assert_allclose(disp, 0.5, atol=1e-12)
+    np.testing.assert_allclose(yaw, 0.1, atol=1e-12)
+    for tr in (ok, slow):  # summarize needs the EE traces too
+        tr.ee_pos_err_m, tr.ee_rot_err_rad = [[0.0, 0.0]] * n, [[0.0, 0.0]] * n
+        tr.ee_pos_w, tr.joint_err_rad = [np.zeros((2, 3))] * n, [np.zeros(29)] * n
+    r = summarize([ok, slow])
+    # RMS over the 20 frames: sqrt((10 * 0 + 10 * 0.25) / 20)
+    assert r["root_frames"] == 20 and r["root_disp_err_m"] == pytest.approx(np.sqrt(0.125))
+    assert r["root_yaw_err_rad"] == pytest.approx(np.sqrt(0.005))
+    short = EpisodeTrace("c", dt, root_pos_w=pos[:30], root_quat_w=quat[:30], root_command=[np.zeros(3)] * 30)
+    assert len(short.root_errors()[0]) == 0  # shorter than the horizon: no frame to judge

@@ -18,5 +18,17 @@ def test_the_shipped_teacher_reproduces_its_cards_seed_3_evaluation():
     expected = next(r for r in card["eval"] if r["seed"] == 3)
     result = json.loads(json.dumps(evaluate_tracking(ROOT / "checkpoints" / "teacher", split_clips("held_out"),
                                                      "default", episodes=45, seed=3, num_envs=45)))
-    assert {k: v for k, v in result.items() if k not in VOLATILE} == \
+    # every field the card has (metrics reported since, e.g. root tracking, come on top)
+    assert {k: _without_new(result[k]) for k in expected if k not in VOLATILE} == \
         {k: v for k, v in expected.items() if k not in VOLATILE}
+    assert result["root_frames"] > 0 and 0.0 < result["root_disp_err_m"] < 0.5
+
+
+NEW_FIELDS = ("root_frames", "root_disp_err_m", "root_yaw_err_rad")
+
+
+def _without_new(value):
+    """A result's field without the metrics reported since the card was written (per clip too)."""
+    if isinstance(value, dict):
+        return {k: _without_new(v) for k, v in value.items() if k not in NEW_FIELDS}
+    return value

@@ -82,6 +82,10 @@ class TrackingReadout:
     """Impedance target of each push point, world frame (m). Shape: (N, 3, 3)"""
     heading_yaw_rad: np.ndarray
     """Yaw of the pelvis. Shape: (N,)"""
+    pelvis_pos_w: np.ndarray
+    """Shape: (N, 3)"""
+    pelvis_quat_w: np.ndarray
+    """Shape: (N, 4)"""
     pelvis_height_m: np.ndarray
     ref_pelvis_height_m: np.ndarray
     """The (anchored) reference pelvis's height. Shape: (N,)"""
@@ -117,6 +121,8 @@ def readout(env: CeerVectorEnv) -> TrackingReadout:
         spring_force_w=forces.force_w.copy(),
         impedance_pos_w=forces.x_imp_w.copy(),
         heading_yaw_rad=math_np.yaw_from_quat(state.root_quat_w(env)),
+        pelvis_pos_w=state.root_pos_w(env).copy(),
+        pelvis_quat_w=state.root_quat_w(env).copy(),
         pelvis_height_m=state.root_pos_w(env)[:, 2].copy(),
         ref_pelvis_height_m=motion.body_pos_target_w[:, 0, 2].copy(),
         joint_pos_rad=state.joint_pos(env).copy(),
