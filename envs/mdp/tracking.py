@@ -158,6 +158,20 @@ def body_ang_vel_exp(env: CeerVectorEnv, sigma: float = 3.14, bodies: tuple[str,
     return _vector_tracking_exp(state.body_ang_vel_w(env)[:, b], m.body_ang_vel_target_w[:, b], sigma)
 
 
+def root_lin_vel_xy_exp(env: CeerVectorEnv, sigma_m_s: float = 0.5) -> np.ndarray:
+    """exp(-|v_xy - v_ref_xy|^2 / sigma^2): the pelvis's horizontal velocity against the reference
+    pelvis's (the anchored target's: the reference's own heading-frame velocity turned to the
+    robot's heading). The anchored position targets cannot ask the pelvis to travel; this does."""
+    target = env.components["motion"].body_lin_vel_target_w[:, 0, :2]
+    return np.exp(-np.sum((state.root_lin_vel_w(env)[:, :2] - target) ** 2, axis=1) / sigma_m_s**2)
+
+
+def root_yaw_rate_exp(env: CeerVectorEnv, sigma_rad_s: float = 0.7) -> np.ndarray:
+    """exp(-(w_z - w_ref_z)^2 / sigma^2): the pelvis's turning rate (world z) against the reference's."""
+    target = env.components["motion"].body_ang_vel_target_w[:, 0, 2]
+    return np.exp(-(state.body_ang_vel_w(env)[:, 0, 2] - target) ** 2 / sigma_rad_s**2)
+
+
 def anchor_pos_exp(env: CeerVectorEnv, sigma_m: float = 0.3) -> np.ndarray:
     return np.exp(-np.sum(anchor_pos_error_h(env) ** 2, axis=1) / sigma_m**2)
 

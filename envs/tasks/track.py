@@ -55,6 +55,8 @@ def make_track_cfg(cfg: TrackTaskCfg | None = None) -> EnvCfg:
         "body_rot": Term(trk.body_rot_exp, weight=1.0, params={"sigma_rad": 0.4}),
         "body_lin_vel": Term(trk.body_lin_vel_exp, weight=1.0, params={"sigma": 1.0}),
         "body_ang_vel": Term(trk.body_ang_vel_exp, weight=1.0, params={"sigma": 3.14}),
+        "root_lin_vel": Term(trk.root_lin_vel_xy_exp, weight=0.0, params={"sigma_m_s": 0.5}),
+        "root_yaw_rate": Term(trk.root_yaw_rate_exp, weight=0.0, params={"sigma_rad_s": 0.7}),
         "anchor_pos": Term(trk.anchor_pos_exp, weight=0.5, params={"sigma_m": 0.3}),
         "anchor_rot": Term(trk.anchor_rot_exp, weight=0.5, params={"sigma_rad": 0.4}),
         "joint_pos": Term(trk.joint_pos_exp, weight=0.5, params={"sigma_rad": 0.8}),

@@ -71,6 +71,10 @@ class TrackRewardsCfg(RewardWeights):
     body_rot: float = 1.0
     body_lin_vel: float = 1.0
     body_ang_vel: float = 1.0
+    root_lin_vel: float = 0.0
+    """The pelvis's horizontal velocity against the reference's (exp, sigma 0.5 m/s)."""
+    root_yaw_rate: float = 0.0
+    """The pelvis's turning rate against the reference's (exp, sigma 0.7 rad/s)."""
     anchor_pos: float = 0.5
     anchor_rot: float = 0.5
     joint_pos: float = 0.5
