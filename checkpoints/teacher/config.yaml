@@ -60,6 +60,8 @@ task:
     body_rot: 1.0
     body_lin_vel: 1.0
     body_ang_vel: 1.0
+    root_lin_vel: 0.0
+    root_yaw_rate: 0.0
     anchor_pos: 0.5
     anchor_rot: 0.5
     joint_pos: 0.5
