@@ -215,13 +215,6 @@ class CeerRunner(OnPolicyRunner):
             self.current_learning_iteration = checkpoint_iteration(loaded)
         return loaded.get("infos")
 
-    def load_env_state(self, path: str) -> bool:
-        """Restore the env state of checkpoint ``path``; False when it has none (older files)."""
-        state = checkpoint_env_state(load_checkpoint(path))
-        if state is not None:
-            self.env.env.load_state_dict(state)
-        return state is not None
-
     def swap_env(self, env: CeerVectorEnv) -> None:
         """Go on training on ``env`` (same observation layout and number of worlds), e.g. the
         env of the next phase of a schedule; it takes over the current env's state."""
@@ -243,11 +236,6 @@ class CeerRunner(OnPolicyRunner):
             alg.learning_rate = float(algorithm.get("learning_rate", alg.learning_rate))
             for group in alg.optimizer.param_groups:
                 group["lr"] = alg.learning_rate
-
-    def algorithm_settings(self) -> dict[str, Any]:
-        """PPO's current ``learning_rate``, ``schedule`` and ``entropy_coef``."""
-        return {"learning_rate": self.alg.learning_rate, "schedule": self.alg.schedule,
-                "entropy_coef": self.alg.entropy_coef}
 
 
 def save_path(run_dir: Path, iteration: int) -> Path:
@@ -293,15 +281,19 @@ def _with_torch_threads(fn, threads: int):
     return run
 
 
-def resume(runner: CeerRunner, checkpoint: Path) -> int:
-    """Load every state (models, optimizer, iteration, env) of ``checkpoint``. Returns the number
-    of iterations completed: a checkpoint is saved at the end of iteration ``iter`` (0-based), so
-    training goes on with iteration ``iter + 1``. (The learning rate is the optimizer's, as
-    saved; :meth:`CeerRunner.apply_algorithm_settings` sets the config's.)
+def resume(runner: CeerRunner, checkpoint: Path | dict) -> int:
+    """Load every state (models, optimizer, iteration, env) of ``checkpoint`` (a file, or its
+    :func:`load_checkpoint` contents). Returns the number of iterations completed: a checkpoint is
+    saved at the end of iteration ``iter`` (0-based), so training goes on with iteration
+    ``iter + 1``. (The learning rate is the optimizer's, as saved;
+    :meth:`CeerRunner.apply_algorithm_settings` sets the config's.)
     """
-    runner.load(str(checkpoint))
-    runner.load_env_state(str(checkpoint))
-    runner.current_learning_iteration += 1
+    state = checkpoint if isinstance(checkpoint, dict) else load_checkpoint(checkpoint)
+    runner.alg.load(state, None, True)
+    env_state = checkpoint_env_state(state)
+    if env_state is not None:  # older files kept no env state
+        runner.env.env.load_state_dict(env_state)
+    runner.current_learning_iteration = checkpoint_iteration(state) + 1
     return runner.current_learning_iteration
 
 

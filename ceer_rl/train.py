@@ -25,8 +25,10 @@ from ceer_rl import schedule as sched
 from ceer_rl.config import make_env, runner_cfg, task_of, to_dict
 from ceer_rl.rsl_adapter import (
     average_checkpoints,
+    checkpoint_iteration,
     latest_checkpoint,
     learn,
+    load_checkpoint,
     load_networks,
     make_runner,
     resume,
@@ -49,7 +51,8 @@ def train(cfg: DictConfig) -> Path:
         ckpt = Path(cfg.resume_from).expanduser()
         if not ckpt.is_file():
             raise FileNotFoundError(f"resume_from={cfg.resume_from}: no such checkpoint")
-    start = _checkpoint_next_iteration(ckpt) if ckpt is not None else 0
+    state = load_checkpoint(ckpt) if ckpt is not None else None
+    start = checkpoint_iteration(state) + 1 if state is not None else 0
     total = int(cfg.max_iterations)
 
     phase = sched.phase_at(phases, start)
@@ -60,8 +63,8 @@ def train(cfg: DictConfig) -> Path:
           f"step {env.step_dt * 1000:.0f} ms, episode {env.max_episode_length} steps "
           f"(built in {time.perf_counter() - t0:.1f} s)", flush=True)
     runner = make_runner(env, runner_cfg(phase_cfg), log_dir=run_dir, learner_threads=int(cfg.learner_threads))
-    if ckpt is not None:
-        start = resume(runner, ckpt)
+    if state is not None:
+        start = resume(runner, state)
         print(f"[ceer-train] resumed from {ckpt} ({start} iterations done)", flush=True)
     if start >= total:
         print(f"[ceer-train] {run_dir} already has {start} of {total} iterations; nothing to do")
@@ -97,12 +100,6 @@ def train(cfg: DictConfig) -> Path:
 def _env_seed(cfg: DictConfig, phase: sched.Phase | None) -> int:
     """Each phase's env draws from its own stream, the same on a resume."""
     return int(cfg.seed) + (0 if phase is None else 1000 * phase.index)
-
-
-def _checkpoint_next_iteration(ckpt: Path) -> int:
-    from ceer_rl.rsl_adapter import checkpoint_iteration, load_checkpoint
-
-    return checkpoint_iteration(load_checkpoint(ckpt)) + 1
 
 
 @hydra.main(version_base=None, config_path="pkg://ceer_conf", config_name="config")
