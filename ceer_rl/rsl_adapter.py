@@ -230,6 +230,10 @@ class CeerRunner(OnPolicyRunner):
         and, when ``set_learning_rate`` or under a fixed schedule, its ``learning_rate``; under the
         adaptive schedule a resumed run otherwise keeps the rate it had adapted to."""
         alg = self.alg
+        if "imitation" in algorithm:  # the student's stage (ceer_rl.student.StudentPPO)
+            if not hasattr(alg, "imitation"):
+                raise ValueError(f"algo.algorithm.imitation: {type(alg).__name__} has no imitation stage")
+            alg.imitation = bool(algorithm["imitation"])
         alg.schedule = algorithm.get("schedule", alg.schedule)
         alg.entropy_coef = float(algorithm.get("entropy_coef", alg.entropy_coef))
         if set_learning_rate or alg.schedule == "fixed":
@@ -295,6 +299,15 @@ def resume(runner: CeerRunner, checkpoint: Path | dict) -> int:
         runner.env.env.load_state_dict(env_state)
     runner.current_learning_iteration = checkpoint_iteration(state) + 1
     return runner.current_learning_iteration
+
+
+def initialize(runner: CeerRunner, state: dict) -> None:
+    """Start a fresh run (iteration 0, a new optimizer) from another run's networks and env state:
+    the same layout's actor and critic, or a teacher's for a student (``StudentPPO.load``)."""
+    runner.alg.load(state, {"actor": True, "critic": True}, True)
+    env_state = checkpoint_env_state(state)
+    if env_state is not None:
+        runner.env.env.load_state_dict(env_state)
 
 
 def learn(runner: CeerRunner, iterations: int, first: bool) -> int:

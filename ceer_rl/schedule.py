@@ -5,7 +5,8 @@ with the settings in which the iterations from ``start`` (to the next phase's st
 from the config's own values; iterations before the first phase use the config as it is. The
 config's values are therefore the recipe's last ones, and the schedule tells how it got there.
 A phase may set ``task.*`` (the env is rebuilt at the phase's start, keeping its state) and
-``algo.algorithm.{learning_rate, schedule, entropy_coef}``. ``average_saves: {first: IT, every:
+``algo.algorithm.{learning_rate, schedule, entropy_coef, imitation}`` (``imitation``: the
+student's stage, ``ceer_rl.student.StudentPPO``). ``average_saves: {first: IT, every:
 N}`` starts a phase from the mean of the run's saves ``first, first + N, ..., start - 1``.
 """
 
@@ -18,7 +19,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from ceer_rl.config import task_of, to_dict
 
-ALGORITHM_KEYS = ("learning_rate", "schedule", "entropy_coef")
+ALGORITHM_KEYS = ("learning_rate", "schedule", "entropy_coef", "imitation")
 """The keys of ``algo.algorithm`` a phase may set."""
 
 

@@ -14,8 +14,11 @@ module reaches into rsl-rl; nothing else does.
 
 from __future__ import annotations
 
+import copy
+
 import torch
 import torch.nn as nn
+from rsl_rl.algorithms import PPO
 from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP, EmpiricalNormalization
 from tensordict import TensorDict
@@ -85,12 +88,19 @@ class EERootStudent(MLPModel):
         est = self.estimates(obs) if estimates is None else estimates
         return torch.cat([est[g] if g in est else obs[g] for g in TEACHER_GROUPS], dim=-1)
 
+    def action_mean(self, teacher_input: torch.Tensor) -> torch.Tensor:
+        """The policy's mean action for a teacher-layout input (e.g. the true groups)."""
+        return self.distribution.deterministic_output(self.mlp(self.obs_normalizer(teacher_input)))
+
+    def true_teacher_input(self, obs: TensorDict) -> torch.Tensor:
+        return torch.cat([obs[g] for g in TEACHER_GROUPS], dim=-1)
+
     def estimator_losses(self, obs: TensorDict) -> dict[str, torch.Tensor]:
         """Mean squared error of each estimate against the true group, in the teacher's normalised
         units (each number weighs as much as it does for the teacher's policy)."""
         est = self.estimates(obs)
         estimated = self.obs_normalizer(self.teacher_input(obs, est))
-        true = self.obs_normalizer(torch.cat([obs[g] for g in TEACHER_GROUPS], dim=-1))
+        true = self.obs_normalizer(self.true_teacher_input(obs))
         losses, start = {}, 0
         for g in TEACHER_GROUPS:
             width = self.teacher_dims[g]
@@ -113,3 +123,112 @@ class EERootStudent(MLPModel):
         if missing or result.unexpected_keys:
             raise ValueError(f"load_teacher: the teacher's actor does not fit the student's policy: missing "
                              f"{missing}, unexpected {list(result.unexpected_keys)}")
+
+
+class StudentPPO(PPO):
+    """Both stages of the student's training in one algorithm, switched by ``imitation``:
+
+    * ``imitation=True`` (stage 1): the student acts (its own rollouts, DAgger-style) and learns
+      the teacher's mean action on the states it visits, ``imitation_coef * |a - a_teacher|^2``,
+      plus ``estimator_coef`` times the estimator losses; the critic learns the returns meanwhile,
+      so that stage 2 starts with a critic of the student's own behaviour.
+    * ``imitation=False`` (stage 2): PPO, then one pass of the estimator losses over the same
+      minibatches.
+
+    The teacher is a frozen copy of the student's policy as it was initialised from the teacher's
+    checkpoint (:meth:`init_from_teacher`), fed the true groups; checkpoints keep it
+    (``teacher_state_dict``), so a resumed run labels with the same teacher.
+    """
+
+    def __init__(self, actor, critic, storage, imitation: bool = False, imitation_coef: float = 1.0,
+                 estimator_coef: float = 1.0, **kwargs) -> None:
+        if not isinstance(actor, EERootStudent):
+            raise ValueError(f"StudentPPO: the actor is a {type(actor).__name__}; expected "
+                             "ceer_rl.student:EERootStudent")
+        super().__init__(actor, critic, storage, **kwargs)
+        self.imitation = bool(imitation)
+        self.imitation_coef = float(imitation_coef)
+        self.estimator_coef = float(estimator_coef)
+        self.teacher = self._frozen_copy(self._raw_actor)
+
+    @staticmethod
+    def _frozen_copy(actor: EERootStudent) -> EERootStudent:
+        teacher = copy.deepcopy(actor).eval()
+        for p in teacher.parameters():
+            p.requires_grad_(False)
+        return teacher
+
+    def init_from_teacher(self, state: dict) -> None:
+        """Start from a teacher's checkpoint: its actor into the student's policy (the estimators
+        start fresh), its critic as the critic, and the frozen labelling teacher."""
+        self._raw_actor.load_teacher(state["actor_state_dict"])
+        self._raw_critic.load_state_dict(state["critic_state_dict"])
+        self.teacher = self._frozen_copy(self._raw_actor)
+
+    def update(self) -> dict[str, float]:
+        if self.imitation:
+            return self._imitation_update()
+        losses = super().update()  # clears only the storage's write cursor: the rollout is still there
+        losses.update(self._estimator_pass())
+        return losses
+
+    def _estimator_losses(self, obs: TensorDict) -> tuple[torch.Tensor, dict[str, float]]:
+        losses = self.actor.estimator_losses(obs)
+        return sum(losses.values()), {f"estimator_{g}": v.item() for g, v in losses.items()}
+
+    def _step(self, loss: torch.Tensor) -> None:
+        self.optimizer.zero_grad()
+        loss.backward()
+        nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
+        nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
+        self.optimizer.step()
+
+    def _mean(self, sums: dict[str, float], n: int) -> dict[str, float]:
+        return {k: v / max(n, 1) for k, v in sums.items()}
+
+    def _imitation_update(self) -> dict[str, float]:
+        sums: dict[str, float] = {}
+        n = 0
+        for batch in self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
+            obs = batch.observations
+            with torch.no_grad():
+                target = self.teacher.action_mean(self.teacher.true_teacher_input(obs))
+            imitation = torch.mean((self.actor(obs) - target) ** 2)
+            estimator, parts = self._estimator_losses(obs)
+            value = (batch.returns - self.critic(obs)).pow(2).mean()
+            self._step(self.imitation_coef * imitation + self.estimator_coef * estimator
+                       + self.value_loss_coef * value)
+            for k, v in {"imitation": imitation.item(), "value": value.item(), **parts}.items():
+                sums[k] = sums.get(k, 0.0) + v
+            n += 1
+        obs = self.storage.observations.flatten(0, 1)
+        self.actor.update_normalization(obs)
+        self.critic.update_normalization(obs)
+        self.storage.clear()
+        return self._mean(sums, n)
+
+    def _estimator_pass(self) -> dict[str, float]:
+        sums: dict[str, float] = {}
+        n = 0
+        for batch in self.storage.mini_batch_generator(self.num_mini_batches, 1):
+            estimator, parts = self._estimator_losses(batch.observations)
+            self._step(self.estimator_coef * estimator)
+            for k, v in parts.items():
+                sums[k] = sums.get(k, 0.0) + v
+            n += 1
+        return self._mean(sums, n)
+
+    def save(self) -> dict:
+        return {**super().save(), "teacher_state_dict": self.teacher.state_dict()}
+
+    def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
+        """A student checkpoint (with its labelling teacher), or a teacher's, which only initialises
+        the student (:meth:`init_from_teacher`; the iteration count stays the student run's)."""
+        if "teacher_state_dict" not in loaded_dict and not any(
+                k.startswith("estimators.") for k in loaded_dict.get("actor_state_dict", {})):
+            self.init_from_teacher(loaded_dict)
+            return False
+        iteration = super().load(loaded_dict, load_cfg, strict)
+        if "teacher_state_dict" in loaded_dict:
+            self.teacher.load_state_dict(loaded_dict["teacher_state_dict"])
+        return iteration

@@ -5,7 +5,9 @@ logs and atomic checkpoints ``model_<it>.pt``. Running the same command again
 resumes from the latest checkpoint (``resume=true``), so a killed run loses at most
 one save interval. ``max_iterations`` is the total, not the number still to run.
 ``resume_from=PATH`` starts an empty run folder from a checkpoint file (models,
-optimizer, iteration count and env state), e.g. a committed one on a fresh machine.
+optimizer, iteration count and env state), e.g. a committed one on a fresh machine;
+``init_from=PATH`` starts it at iteration 0 from another run's networks and env state (the
+student from the teacher: ``stage=student``).
 The config's ``schedule`` (:mod:`ceer_rl.schedule`) is applied phase by phase, and each
 phase is printed when it starts, so a resumed run goes on in the phase it was in.
 """
@@ -26,6 +28,7 @@ from ceer_rl.config import make_env, runner_cfg, task_of, to_dict
 from ceer_rl.rsl_adapter import (
     average_checkpoints,
     checkpoint_iteration,
+    initialize,
     latest_checkpoint,
     learn,
     load_checkpoint,
@@ -53,6 +56,7 @@ def train(cfg: DictConfig) -> Path:
             raise FileNotFoundError(f"resume_from={cfg.resume_from}: no such checkpoint")
     state = load_checkpoint(ckpt) if ckpt is not None else None
     start = checkpoint_iteration(state) + 1 if state is not None else 0
+    init = load_checkpoint(Path(cfg.init_from).expanduser()) if state is None and cfg.get("init_from") else None
     total = int(cfg.max_iterations)
 
     phase = sched.phase_at(phases, start)
@@ -66,6 +70,9 @@ def train(cfg: DictConfig) -> Path:
     if state is not None:
         start = resume(runner, state)
         print(f"[ceer-train] resumed from {ckpt} ({start} iterations done)", flush=True)
+    elif init is not None:
+        initialize(runner, init)
+        print(f"[ceer-train] initialised from {cfg.init_from}", flush=True)
     if start >= total:
         print(f"[ceer-train] {run_dir} already has {start} of {total} iterations; nothing to do")
         return run_dir

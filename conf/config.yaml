@@ -21,13 +21,15 @@ resume: true
 run_dir: runs/${stage.name}/${run_name}
 # a checkpoint file to continue from when run_dir holds none (e.g. checkpoints/teacher/model.pt)
 resume_from: null
+# a checkpoint whose networks and env state start an empty run_dir at iteration 0 (stage=student: the teacher)
+init_from: null
 torch_threads: 1    # torch threads while collecting rollouts (policy inference on small batches)
 learner_threads: 0  # torch threads for PPO's update, 0: every core
 symmetry: false     # true: PPO also learns from the left-right mirror of every sample
 # Settings that change along training: phases [{start: ITERATION, set: {...}}], each with the
 # settings in which iterations start.. (until the next phase) differ from the ones above, e.g.
 # {start: 0, set: {algo: {algorithm: {learning_rate: 1e-3}}}}. A phase may set task.* and
-# algo.algorithm.{learning_rate,schedule,entropy_coef}; average_saves: {first: IT, every: N}
+# algo.algorithm.{learning_rate,schedule,entropy_coef,imitation}; average_saves: {first: IT, every: N}
 # starts a phase from the mean of the run's saves first, first+N, ..., start-1.
 schedule: []
 # ceer_rl.ship: the shipped file is the mean of the last `saves` saves, `every` iterations apart

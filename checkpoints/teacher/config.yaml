@@ -156,6 +156,7 @@ run_name: tsup4
 resume: true
 run_dir: runs/teacher/tsup4
 resume_from: runs/teacher/tsup2/model_16500.pt
+init_from: null
 torch_threads: 1
 learner_threads: 1
 symmetry: false

@@ -1,0 +1,22 @@
+# @package _global_
+# Stage "student": the EE-root student (paper III-B) on CEER/G1Track-v0, started from the shipped
+# teacher (init_from): stage 1 learns the teacher's actions and the estimators on the student's
+# own rollouts (DAgger), stage 2 fine-tunes by PPO, keeping the estimator losses. The stage is a
+# phase of the schedule, so a resumed run goes on in the stage it was in. Budgets and rates are
+# first settings, not yet measured.
+defaults:
+  - override /task: g1_track
+  - override /algo: ppo_student
+
+stage:
+  name: student
+  task: CEER/G1Track-v0
+init_from: checkpoints/teacher/model.pt
+max_iterations: 3000
+
+schedule:
+  - start: 0          # stage 1: imitation of the teacher (DAgger) + estimators + the critic's returns
+    set:
+      algo: {algorithm: {imitation: true, learning_rate: 3.0e-4}}
+  - start: 1500       # stage 2: PPO fine-tuning + estimators, at the config's rate
+    set: {}
