@@ -58,7 +58,8 @@ def test_every_config_composes(group, option):
         assert cfg.stage.name == option
     elif not global_delta:  # global deltas have no key of their own
         assert cfg[group] is not None
-    assert runner_cfg(cfg)["algorithm"]["class_name"] == "PPO"
+    algorithm = runner_cfg(cfg)["algorithm"]["class_name"]
+    assert algorithm == ("ceer_rl.student:StudentPPO" if "student" in option else "PPO")
     assert isinstance(task_of(cfg), TASKS[cfg.stage.task].settings)  # the typed settings of the stage's task
 
 
