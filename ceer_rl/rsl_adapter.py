@@ -301,6 +301,55 @@ def resume(runner: CeerRunner, checkpoint: Path | dict) -> int:
     return runner.current_learning_iteration
 
 
+def widen_inputs(state: dict, obs_groups: dict[str, list[str]], old_layout: dict, new_layout: dict) -> dict:
+    """A copy of ``state`` whose networks take ``new_layout``'s observations: the layout
+    (``CeerVectorEnv.observation_layout()``) of the env they were trained on, ``old_layout``, with
+    terms added. Each added input gets zero weights in the first layer and a unit normaliser
+    (mean 0, std 1), so the networks compute what they did; the other inputs keep theirs.
+    ``obs_groups``: the groups each network (``actor``, ``critic``) concatenates, in order."""
+    out = dict(state)
+    for net, key in (("actor", "actor_state_dict"), ("critic", "critic_state_dict")):
+        old_idx, new_idx, old_dim, new_dim = _input_map(obs_groups[net], old_layout, new_layout)
+        sd = dict(state[key])
+        if sd["obs_normalizer._mean"].shape[-1] != old_dim:
+            raise ValueError(f"widen_inputs: the checkpoint's {net} takes {sd['obs_normalizer._mean'].shape[-1]} "
+                             f"inputs, its layout {old_dim}")
+        for name, fill in (("obs_normalizer._mean", 0.0), ("obs_normalizer._var", 1.0), ("obs_normalizer._std", 1.0)):
+            wide = torch.full((1, new_dim), fill, dtype=sd[name].dtype)
+            wide[:, new_idx] = sd[name][:, old_idx]
+            sd[name] = wide
+        weight = sd["mlp.0.weight"]
+        wide = torch.zeros((weight.shape[0], new_dim), dtype=weight.dtype)
+        wide[:, new_idx] = weight[:, old_idx]
+        sd["mlp.0.weight"] = wide
+        out[key] = sd
+    return out
+
+
+def _input_map(groups: list[str], old_layout: dict, new_layout: dict) -> tuple:
+    """Indices of the old inputs in the old and the new concatenated vector, and both sizes."""
+    old_idx, new_idx = [], []
+    old_off = new_off = 0
+    for g in groups:
+        old_terms = {t["term"]: t for t in old_layout[g]}
+        new_terms = {t["term"]: t for t in new_layout[g]}
+        dropped = [t for t in old_terms if t not in new_terms]
+        if dropped:
+            raise ValueError(f"widen_inputs: group {g} loses the term(s) {dropped}; only added terms widen")
+        for name, t in new_terms.items():
+            o = old_terms.get(name)
+            if o is None:
+                continue
+            if o["stop"] - o["start"] != t["stop"] - t["start"]:
+                raise ValueError(f"widen_inputs: {g}.{name} has {o['stop'] - o['start']} values before and "
+                                 f"{t['stop'] - t['start']} now")
+            old_idx += range(old_off + o["start"], old_off + o["stop"])
+            new_idx += range(new_off + t["start"], new_off + t["stop"])
+        old_off += old_layout[g][-1]["stop"]
+        new_off += new_layout[g][-1]["stop"]
+    return torch.tensor(old_idx), torch.tensor(new_idx), old_off, new_off
+
+
 def initialize(runner: CeerRunner, state: dict) -> None:
     """Start a fresh run (iteration 0, a new optimizer) from another run's networks and env state:
     the same layout's actor and critic, or a teacher's for a student (``StudentPPO.load``)."""

@@ -24,7 +24,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from ceer_envs.atomic import write_text_atomic
 from ceer_rl import schedule as sched
-from ceer_rl.config import make_env, runner_cfg, task_of, to_dict
+from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of, to_dict
 from ceer_rl.rsl_adapter import (
     average_checkpoints,
     checkpoint_iteration,
@@ -36,6 +36,7 @@ from ceer_rl.rsl_adapter import (
     make_runner,
     resume,
     save_path,
+    widen_inputs,
 )
 
 
@@ -71,7 +72,7 @@ def train(cfg: DictConfig) -> Path:
         start = resume(runner, state)
         print(f"[ceer-train] resumed from {ckpt} ({start} iterations done)", flush=True)
     elif init is not None:
-        initialize(runner, init)
+        initialize(runner, _widened(cfg, init, Path(cfg.init_from).expanduser(), env))
         print(f"[ceer-train] initialised from {cfg.init_from}", flush=True)
     if start >= total:
         print(f"[ceer-train] {run_dir} already has {start} of {total} iterations; nothing to do")
@@ -102,6 +103,24 @@ def train(cfg: DictConfig) -> Path:
         runner.close_logs()
     print(f"[ceer-train] done: {run_dir} (env unstable worlds reset: {runner.env.env.unstable_count})")
     return run_dir
+
+
+def _widened(cfg: DictConfig, state: dict, path: Path, env) -> dict:
+    """``state`` (from ``path``) widened to ``env``'s observations when its run observed fewer terms
+    of the same task (``rsl_adapter.widen_inputs``; the config.yaml beside it gives its layout)."""
+    config = path.parent / "config.yaml"
+    if not config.is_file():
+        return state
+    source = load_run_config(config)
+    if source.stage.task != cfg.stage.task:
+        return state
+    old, new = make_env(source, num_envs=1, seed=0).observation_layout(), env.observation_layout()
+    if old == new:
+        return state
+    added = [f"{g}.{t['term']}" for g, terms in new.items() for t in terms
+             if t["term"] not in {o["term"] for o in old.get(g, [])}]
+    print(f"[ceer-train] {path}: widened to the added inputs {added} (zero weights)", flush=True)
+    return widen_inputs(state, runner_cfg(source)["obs_groups"], old, new)
 
 
 def _env_seed(cfg: DictConfig, phase: sched.Phase | None) -> int:

@@ -99,6 +99,7 @@ task:
     joint_pos_history: 3
     action_history: 2
     noise: true
+    ref_root: false
   episode_length_s: 10.0
 algo:
   num_steps_per_env: 24

@@ -43,6 +43,18 @@ def ref_joint_vel(env: CeerVectorEnv) -> np.ndarray:
     return env.components["motion"].frame.joint_vel
 
 
+def ref_root_lin_vel_h(env: CeerVectorEnv) -> np.ndarray:
+    """The reference pelvis's linear velocity in the robot's heading frame (m/s): how fast the
+    reference travels, which the anchored position targets cannot say. Shape: (N, 3)"""
+    return state.to_heading(env, env.components["motion"].body_lin_vel_target_w[:, 0])
+
+
+def ref_root_ang_vel_h(env: CeerVectorEnv) -> np.ndarray:
+    """The reference pelvis's angular velocity in the robot's heading frame (rad/s); its z is the
+    reference's turning rate. Shape: (N, 3)"""
+    return state.to_heading(env, env.components["motion"].body_ang_vel_target_w[:, 0])
+
+
 def anchor_pos_error_h(env: CeerVectorEnv) -> np.ndarray:
     """Reference pelvis minus robot pelvis, heading frame (m). Shape: (N, 3)"""
     m = env.components["motion"]

@@ -31,6 +31,9 @@ def make_track_cfg(cfg: TrackTaskCfg | None = None) -> EnvCfg:
         "ref_joint_pos": ObsTerm(trk.ref_joint_pos, mirror=mir.joints),
         "ref_joint_vel": ObsTerm(trk.ref_joint_vel, scale=0.05, mirror=mir.joints),
     }
+    if ob.ref_root:  # the reference root's motion, after the joints (a checkpoint without it widens)
+        ref_joints["ref_root_lin_vel"] = ObsTerm(trk.ref_root_lin_vel_h, mirror=mir.vectors)
+        ref_joints["ref_root_ang_vel"] = ObsTerm(trk.ref_root_ang_vel_h, mirror=mir.pseudovectors)
     points = mir.point_vectors(POINT_NAMES)
     privileged = {
         "external_force": ObsTerm(trk.external_force_h, scale=1.0 / 30.0, mirror=points),

@@ -110,6 +110,12 @@ class TrackTerminationsCfg:
 
 
 @dataclass
+class TrackObservationsCfg(ObservationsCfg):
+    ref_root: bool = False
+    """Add the reference pelvis's linear and angular velocity (heading frame) to ``ref_joints``."""
+
+
+@dataclass
 class TrackTaskCfg:
     """Everything that defines the tracking task."""
 
@@ -119,7 +125,7 @@ class TrackTaskCfg:
     rewards: TrackRewardsCfg = field(default_factory=TrackRewardsCfg)
     terminations: TrackTerminationsCfg = field(default_factory=TrackTerminationsCfg)
     randomization: RandomizationCfg = field(default_factory=RandomizationCfg)
-    observations: ObservationsCfg = field(default_factory=ObservationsCfg)
+    observations: TrackObservationsCfg = field(default_factory=TrackObservationsCfg)
     episode_length_s: float = 10.0
 
     def __post_init__(self) -> None:
