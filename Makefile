@@ -12,7 +12,7 @@ install: $(STAMP)
 $(STAMP): pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --disable-pip-version-check $(TORCH_PIN)
-	$(PY) -m pip install -q --disable-pip-version-check -e '.[dev,render]'
+	$(PY) -m pip install -q --disable-pip-version-check -e '.[dev,render,export]'
 	touch $(STAMP)
 
 # the G1 model and the motion library (pinned G1 clips, retargeted human clips, the

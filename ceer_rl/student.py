@@ -232,3 +232,19 @@ class StudentPPO(PPO):
         if "teacher_state_dict" in loaded_dict:
             self.teacher.load_state_dict(loaded_dict["teacher_state_dict"])
         return iteration
+
+
+class StudentPolicy(nn.Module):
+    """The whole student for export: ``proprio`` and ``command_ee`` in, the 29 mean actions out
+    (input normaliser, both estimators, the teacher-layout normaliser and the policy MLP)."""
+
+    def __init__(self, student: EERootStudent) -> None:
+        super().__init__()
+        if student.input_groups != ["proprio", "command_ee"]:
+            raise ValueError(f"StudentPolicy: the student reads {student.input_groups}; export expects "
+                             "[proprio, command_ee]")
+        self.student = copy.deepcopy(student).eval()
+
+    def forward(self, proprio: torch.Tensor, command_ee: torch.Tensor) -> torch.Tensor:
+        obs = {"proprio": proprio, "command_ee": command_ee}  # the groups by name, as a TensorDict gives them
+        return self.student.action_mean(self.student.teacher_input(obs))

@@ -1,0 +1,131 @@
+"""``ceer-export onnx``: the shipped student as one ONNX graph, with what a deployment needs.
+
+``ceer-export onnx --policy RUN_OR_CHECKPOINT_DIR [--out FILE.onnx]`` writes the student's whole
+inference (input normaliser, the f_q and f_p estimators, the teacher-layout normaliser, the policy
+MLP) as ONNX: inputs ``proprio`` (1, 151) and ``command_ee`` (1, 16), output ``actions`` (1, 29),
+the mean action. The file's metadata (``metadata_props``, JSON values) carries the deployment's
+contract: joint names in action order, the default pose, the action scale (target = default +
+scale * action, rad), the PD gains, the observation layout of ``proprio`` (terms, scales,
+histories, newest first), the command's columns and root horizon, and the control rate. It is
+checked on export: onnxruntime's output equals torch's to 1e-5 on random inputs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ceer_envs.atomic import replacing
+from ceer_envs.command import COLUMNS, ROOT_HORIZON_S
+from ceer_rl.config import make_env, runner_cfg
+from ceer_rl.eval import load_tracking_run
+from ceer_rl.rsl_adapter import make_runner
+from ceer_rl.student import EERootStudent, StudentPolicy
+from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES
+
+METADATA_KEYS = ("ceer_format", "joint_names", "default_joint_pos_rad", "action_scale_rad", "kp_nm_rad", "kd_nms_rad",
+                 "effort_limit_nm", "observation_layout", "command_columns", "command_root_horizon_s", "policy_hz",
+                 "physics_hz", "inputs", "outputs")
+"""Every key an exported file carries (a deployment refuses a file that lacks one)."""
+FORMAT = "ceer-student-onnx/1"
+TOLERANCE = 1e-5
+
+
+def student_policy(policy: Path) -> tuple[StudentPolicy, dict]:
+    """The trained student of a run or checkpoint folder, and the metadata of its deployment."""
+    ckpt, cfg = load_tracking_run(policy)
+    env = make_env(cfg, num_envs=1, seed=0)
+    runner = make_runner(env, runner_cfg(cfg), log_dir=None)
+    runner.load(str(ckpt), load_cfg={"actor": True})
+    actor = runner.alg.get_policy()
+    if not isinstance(actor, EERootStudent):
+        raise ValueError(f"{ckpt}: its actor is a {type(actor).__name__}, not the EE-root student "
+                         "(ceer-export onnx exports students)")
+    layout = env.observation_layout()
+    meta = {
+        "ceer_format": FORMAT, "joint_names": list(JOINT_NAMES),
+        "default_joint_pos_rad": env.default_joint_pos.tolist(), "action_scale_rad": env.action_scale.tolist(),
+        "kp_nm_rad": [JOINT_DRIVES[j].kp for j in JOINT_NAMES], "kd_nms_rad": [JOINT_DRIVES[j].kd for j in JOINT_NAMES],
+        "effort_limit_nm": [JOINT_DRIVES[j].effort_limit_nm for j in JOINT_NAMES],
+        "observation_layout": {"proprio": layout["proprio"]}, "command_columns": list(COLUMNS),
+        "command_root_horizon_s": ROOT_HORIZON_S, "policy_hz": round(1.0 / env.step_dt),
+        "physics_hz": round(env.decimation / env.step_dt),
+        "inputs": {"proprio": [1, layout["proprio"][-1]["stop"]], "command_ee": [1, len(COLUMNS)]},
+        "outputs": {"actions": [1, len(JOINT_NAMES)]},
+    }
+    return StudentPolicy(actor), meta
+
+
+def export_onnx(policy: Path, out: Path) -> dict:
+    """Write the student of ``policy`` to ``out`` (atomically) and check it against torch; returns
+    the metadata and the largest difference found."""
+    import onnx
+    import onnxruntime as ort
+
+    model, meta = student_policy(policy)
+    proprio = torch.zeros(meta["inputs"]["proprio"])
+    command = torch.zeros(meta["inputs"]["command_ee"])
+    with replacing(out) as tmp, warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # the TorchScript exporter: one self-contained file
+        torch.onnx.export(model, (proprio, command), str(tmp), input_names=["proprio", "command_ee"],
+                          output_names=["actions"], dynamo=False)
+        graph = onnx.load(str(tmp))
+        for k in METADATA_KEYS:
+            graph.metadata_props.add(key=k, value=json.dumps(meta[k]))
+        onnx.save(graph, str(tmp))
+    session = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for _ in range(8):
+        p = rng.normal(size=meta["inputs"]["proprio"]).astype(np.float32)
+        c = rng.normal(size=meta["inputs"]["command_ee"]).astype(np.float32)
+        with torch.no_grad():
+            expected = model(torch.from_numpy(p), torch.from_numpy(c)).numpy()
+        got = session.run(["actions"], {"proprio": p, "command_ee": c})[0]
+        worst = max(worst, float(np.max(np.abs(got - expected))))
+    if worst > TOLERANCE:
+        out.unlink()
+        raise ValueError(f"{out}: onnxruntime differs from torch by {worst:.2e} (> {TOLERANCE:g}); not written")
+    return {"metadata": meta, "max_abs_diff": worst}
+
+
+def read_metadata(path: Path) -> dict:
+    """The deployment metadata of an exported file; a missing key is an error naming it."""
+    import onnx
+
+    model = onnx.load(str(path), load_external_data=False)
+    props = {p.key: p.value for p in model.metadata_props}
+    missing = [k for k in METADATA_KEYS if k not in props]
+    if missing:
+        raise ValueError(f"{path}: no CEER metadata key(s) {missing} (a file written by `ceer-export onnx` is needed)")
+    return {k: json.loads(props[k]) for k in METADATA_KEYS}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="ceer-export", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    p = sub.add_parser("onnx", help="the student as ONNX with its deployment metadata")
+    p.add_argument("--policy", type=Path, required=True, help="a student run or checkpoint folder")
+    p.add_argument("--out", type=Path, default=None, help="default: POLICY/policy.onnx")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    folder = args.policy if args.policy.is_dir() else args.policy.parent
+    out = args.out or folder / "policy.onnx"
+    try:
+        result = export_onnx(args.policy, out)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"ceer-export: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"wrote {out}: onnxruntime matches torch to {result['max_abs_diff']:.1e}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
