@@ -1,4 +1,5 @@
-"""Everything that touches rsl-rl (pinned >=5.5,<6) lives in this module.
+"""Everything that touches rsl-rl (pinned to 5.5.2) lives in this module, and in ``ceer_rl.student``
+for the student's model and algorithm (rsl-rl subclasses).
 
 * :class:`RslVecEnv` adapts a :class:`~ceer_envs.vector_env.CeerVectorEnv` to
   ``rsl_rl.env.VecEnv``: observation groups become a TensorDict of torch tensors that
