@@ -86,8 +86,6 @@ def make_eval_env(cfg: DictConfig, motions: list[Path], pushes: str, num_envs: i
 
 def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default", episodes: int = 20,
                       seed: int = 0, num_envs: int = 16) -> dict:
-    if pushes not in PUSH_MODES:
-        raise ValueError(f"--pushes {pushes}: expected one of {', '.join(PUSH_MODES)}")
     ckpt, cfg = load_tracking_run(policy)
     n = max(1, min(num_envs, episodes))
     env = make_eval_env(cfg, motions, pushes, n, seed)

@@ -24,6 +24,7 @@ from importlib import metadata
 from pathlib import Path
 
 from ceer_envs.atomic import copy_atomic, write_json_atomic, write_text_atomic
+from ceer_rl.average import save_paths
 from ceer_rl.config import load_run_config, make_env, runner_cfg
 from ceer_rl.metrics import pool_results
 from ceer_rl.rsl_adapter import (
@@ -59,12 +60,7 @@ def shipped_state(run: Path, average_saves: int, every: int) -> tuple[dict, list
     if not saves:
         raise FileNotFoundError(f"{run}: no model_<it>.pt")
     last = max(saves)
-    its = [last - every * k for k in reversed(range(max(1, average_saves)))]
-    missing = [i for i in its if i not in saves]
-    if missing:
-        raise FileNotFoundError(f"{run}: ship.average_saves={average_saves} every {every} needs model_{missing[0]}.pt "
-                                f"(and {len(missing) - 1} more)")
-    paths = [saves[i] for i in its]
+    paths = save_paths(run, last - every * (max(1, average_saves) - 1), last, every)
     return (average_checkpoints(paths) if len(paths) > 1 else load_checkpoint(paths[0])), paths
 
 

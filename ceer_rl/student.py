@@ -95,10 +95,11 @@ class EERootStudent(MLPModel):
     def true_teacher_input(self, obs: TensorDict) -> torch.Tensor:
         return torch.cat([obs[g] for g in TEACHER_GROUPS], dim=-1)
 
-    def estimator_losses(self, obs: TensorDict) -> dict[str, torch.Tensor]:
-        """Mean squared error of each estimate against the true group, in the teacher's normalised
-        units (each number weighs as much as it does for the teacher's policy)."""
-        est = self.estimates(obs)
+    def estimator_losses(self, obs: TensorDict, estimates: dict[str, torch.Tensor] | None = None
+                         ) -> dict[str, torch.Tensor]:
+        """Mean squared error of each estimate (default: computed here) against the true group, in
+        the teacher's normalised units (each number weighs as much as it does for the teacher's policy)."""
+        est = self.estimates(obs) if estimates is None else estimates
         estimated = self.obs_normalizer(self.teacher_input(obs, est))
         true = self.obs_normalizer(self.true_teacher_input(obs))
         losses, start = {}, 0
@@ -172,8 +173,9 @@ class StudentPPO(PPO):
         losses.update(self._estimator_pass())
         return losses
 
-    def _estimator_losses(self, obs: TensorDict) -> tuple[torch.Tensor, dict[str, float]]:
-        losses = self.actor.estimator_losses(obs)
+    def _estimator_losses(self, obs: TensorDict, estimates: dict[str, torch.Tensor] | None = None
+                          ) -> tuple[torch.Tensor, dict[str, float]]:
+        losses = self.actor.estimator_losses(obs, estimates)
         return sum(losses.values()), {f"estimator_{g}": v.item() for g, v in losses.items()}
 
     def _step(self, loss: torch.Tensor) -> None:
@@ -193,8 +195,9 @@ class StudentPPO(PPO):
             obs = batch.observations
             with torch.no_grad():
                 target = self.teacher.action_mean(self.teacher.true_teacher_input(obs))
-            imitation = torch.mean((self.actor(obs) - target) ** 2)
-            estimator, parts = self._estimator_losses(obs)
+            est = self.actor.estimates(obs)  # once: for the action and for the estimator losses
+            imitation = torch.mean((self.actor.action_mean(self.actor.teacher_input(obs, est)) - target) ** 2)
+            estimator, parts = self._estimator_losses(obs, est)
             value = (batch.returns - self.critic(obs)).pow(2).mean()
             self._step(self.imitation_coef * imitation + self.estimator_coef * estimator
                        + self.value_loss_coef * value)

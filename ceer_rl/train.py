@@ -24,6 +24,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from ceer_envs.atomic import write_text_atomic
 from ceer_rl import schedule as sched
+from ceer_rl.average import save_paths
 from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of, to_dict
 from ceer_rl.rsl_adapter import (
     average_checkpoints,
@@ -35,7 +36,6 @@ from ceer_rl.rsl_adapter import (
     load_networks,
     make_runner,
     resume,
-    save_path,
     widen_inputs,
 )
 
@@ -84,16 +84,13 @@ def train(cfg: DictConfig) -> Path:
             phase = sched.phase_at(phases, it)
             phase_cfg = sched.config_at(cfg, phase)
             entering = phase is not None and it == phase.start
-            if task_of(phase_cfg) != task:
-                task = task_of(phase_cfg)
+            phase_task = task_of(phase_cfg)
+            if phase_task != task:
+                task = phase_task
                 runner.swap_env(make_env(cfg, task=task, seed=_env_seed(cfg, phase)))
-            if entering and phase.average_iterations():
-                saves = [save_path(run_dir, i) for i in phase.average_iterations()]
-                missing = [p.name for p in saves if not p.is_file()]
-                if missing:
-                    raise FileNotFoundError(f"schedule[{phase.index}].average_saves: {run_dir} lacks {missing[0]} "
-                                            f"(and {len(missing) - 1} more); the saves to average must be kept")
-                load_networks(runner, average_checkpoints(saves))
+            its = phase.average_iterations() if entering else []
+            if its:
+                load_networks(runner, average_checkpoints(save_paths(run_dir, its[0], its[-1], phase.average_every)))
             runner.apply_algorithm_settings(to_dict(phase_cfg.algo)["algorithm"], set_learning_rate=entering)
             end = sched.phase_end(phases, it, total)
             print(f"[ceer-train] iterations {it}..{end}: {sched.describe(phase)} "
