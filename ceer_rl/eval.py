@@ -46,7 +46,7 @@ from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of
 from ceer_rl.metrics import FALL_WINDOW_S, SPRING_CAUSE_N, EpisodeTrace, summarize, wilson_interval
 from ceer_rl.rsl_adapter import latest_checkpoint, load_policy
 
-TRACKING_TASK = "CEER/G1Track-v0"
+TRACKING_TASKS = ("CEER/G1Track-v0", "CEER/G1EERoot-v0")
 ROOT_COMMAND = [COLUMNS.index(c) for c in ("root_x", "root_y", "root_yaw")]
 """The command's root motion (``ceer_envs.command``): what root tracking is measured against."""
 PUSH_MODES = te.PUSH_MODES
@@ -74,8 +74,9 @@ def load_tracking_run(policy: Path) -> tuple[Path, DictConfig]:
     """(checkpoint, run config) of a policy of the tracking task."""
     ckpt, config_path = resolve_policy(policy)
     cfg = load_run_config(config_path)
-    if cfg.stage.task != TRACKING_TASK:
-        raise ValueError(f"{config_path}: stage.task is {cfg.stage.task}; `ceer-eval` needs {TRACKING_TASK}")
+    if cfg.stage.task not in TRACKING_TASKS:
+        raise ValueError(f"{config_path}: stage.task is {cfg.stage.task}; `ceer-eval` needs one of "
+                         f"{', '.join(TRACKING_TASKS)}")
     return ckpt, cfg
 
 

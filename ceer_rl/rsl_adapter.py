@@ -37,6 +37,8 @@ from ceer_envs.vector_env import CeerVectorEnv
 CHECKPOINT_PATTERN = re.compile(r"^model_(\d+)\.pt$")
 NETWORKS = ("actor_state_dict", "critic_state_dict")
 """The networks of a checkpoint (weights, observation normaliser, action std)."""
+POLICY_SETS = ("actor", "student")
+"""The observation sets of rsl-rl's deployable networks (PPO's actor, Distillation's student)."""
 CURVE_TAGS = {"mean_episode_length": "Train/mean_episode_length", "mean_reward": "Train/mean_reward",
               "collection_s": "Perf/collection_time", "learning_s": "Perf/learning_time"}
 """The training curve's series and rsl-rl's TensorBoard tag of each."""
@@ -265,6 +267,13 @@ def make_runner(env: CeerVectorEnv, train_cfg: dict, log_dir: Path | None,
     ``learner_threads``: torch threads for PPO's update (0: every core; None: leave the
     current setting), restored to the rollout's count when the update returns.
     """
+    allowed = env.cfg.actor_groups
+    for policy_set in POLICY_SETS:
+        groups = train_cfg.get("obs_groups", {}).get(policy_set, [])
+        leaked = [g for g in groups if allowed is not None and g not in allowed]
+        if leaked:
+            raise ValueError(f"algo.obs_groups.{policy_set}: {list(groups)} reads {leaked}, which this task keeps "
+                             f"from its policy; expected some of {list(allowed)}")
     runner = CeerRunner(RslVecEnv(env), copy.deepcopy(train_cfg), log_dir=str(log_dir) if log_dir else None,
                         device="cpu")
     if learner_threads is not None:

@@ -41,7 +41,7 @@ class EERootStudent(MLPModel):
         missing = [g for g in (*TEACHER_GROUPS, "command_ee") if g not in obs.keys()]
         if missing:
             raise ValueError(f"EERootStudent: the env has no observation group(s) {missing}; it needs "
-                             f"{', '.join((*TEACHER_GROUPS, 'command_ee'))} (CEER/G1Track-v0)")
+                             f"{', '.join((*TEACHER_GROUPS, 'command_ee'))} (CEER/G1EERoot-v0)")
         inputs = list(obs_groups[obs_set])
         if sorted(inputs) != ["command_ee", "proprio"]:
             raise ValueError(f"EERootStudent: obs_groups.{obs_set} is {inputs}; expected [proprio, command_ee]")

@@ -23,6 +23,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from ceer_envs.atomic import write_text_atomic
+from ceer_envs.registry import task_spec
 from ceer_rl import schedule as sched
 from ceer_rl.average import save_paths
 from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of, to_dict
@@ -109,7 +110,7 @@ def _widened(cfg: DictConfig, state: dict, path: Path, env) -> dict:
     if not config.is_file():
         return state
     source = load_run_config(config)
-    if source.stage.task != cfg.stage.task:
+    if task_spec(source.stage.task).settings is not task_spec(cfg.stage.task).settings:
         return state
     old, new = make_env(source, num_envs=1, seed=0).observation_layout(), env.observation_layout()
     if old == new:

@@ -87,6 +87,8 @@ class EnvCfg:
     """Add each observation term's noise (off for evaluation)."""
     push_decay: float = 0.9
     """Per-step decay of the logged push velocity (privileged observation)."""
+    actor_groups: tuple[str, ...] | None = None
+    """The observation groups a policy may read (None: any; the registry sets it per task id)."""
 
 
 def dataclass_from_dict(cls: type, values: Any, where: str) -> Any:

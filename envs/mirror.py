@@ -73,6 +73,12 @@ def joints(width: int) -> Mirror:
     return np.concatenate([perm + i * len(perm) for i in range(k)]), np.tile(sign, k)
 
 
+def planar_pose(width: int) -> Mirror:
+    """Planar poses (x, y, yaw) of the heading frame: (x, -y, -yaw) each."""
+    k = _blocks(width, 3, "planar pose")
+    return np.arange(width), np.tile(np.array([1.0, -1.0, -1.0]), k)
+
+
 def point_vectors(points: Sequence[str]) -> MirrorSpec:
     """3-vectors of named points (``left_*`` and ``right_*`` swap), e.g. forces at both hands and the torso."""
     names = list(points)

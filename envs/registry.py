@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import gymnasium as gym
@@ -20,11 +20,19 @@ class TaskSpec:
     """``factory(settings) -> EnvCfg``."""
     settings: type
     """The task's typed settings (a dataclass; its defaults are the shipped recipe's)."""
+    actor_groups: tuple[str, ...] | None = None
+    """The observation groups a policy of this task may read (None: any); the other groups are
+    for the critic and for training labels."""
+    summary: str = ""
 
 
 TASKS: dict[str, TaskSpec] = {
-    "CEER/G1Stand-v0": TaskSpec(make_stand_cfg, StandTaskCfg),
-    "CEER/G1Track-v0": TaskSpec(make_track_cfg, TrackTaskCfg),
+    "CEER/G1Stand-v0": TaskSpec(make_stand_cfg, StandTaskCfg, summary="stand and balance"),
+    "CEER/G1Track-v0": TaskSpec(make_track_cfg, TrackTaskCfg,
+                                summary="the teacher: track whole-body references under spring forces"),
+    "CEER/G1EERoot-v0": TaskSpec(make_track_cfg, TrackTaskCfg, actor_groups=("proprio", "command_ee"),
+                                 summary="the student: the teacher's simulation, references and forces; the "
+                                         "policy reads only proprioception and the 16-D EE-root command"),
 }
 """Every registered task id, the factory of its env config and its settings class."""
 
@@ -45,7 +53,8 @@ def task_settings(task_id: str, task: Any = None, where: str = "task") -> Any:
 
 def make_task_cfg(task_id: str, task: Any = None) -> EnvCfg:
     """The env config of ``task_id`` with settings ``task`` (see :func:`task_settings`)."""
-    return task_spec(task_id).factory(task_settings(task_id, task))
+    spec = task_spec(task_id)
+    return replace(spec.factory(task_settings(task_id, task)), actor_groups=spec.actor_groups)
 
 
 def make_vec_env(task_id: str, num_envs: int = 1, task: Any = None, **kwargs: Any):

@@ -1,16 +1,16 @@
 # @package _global_
-# Stage "student": the EE-root student (paper III-B) on CEER/G1Track-v0, started from the shipped
+# Stage "student": the EE-root student (paper III-B) on CEER/G1EERoot-v0, started from the shipped
 # teacher (init_from): stage 1 learns the teacher's actions and the estimators on the student's
 # own rollouts (DAgger), stage 2 fine-tunes by PPO, keeping the estimator losses. The stage is a
 # phase of the schedule, so a resumed run goes on in the stage it was in. Budgets and rates are
 # first settings, not yet measured.
 defaults:
-  - override /task: g1_track
+  - override /task: g1_ee_root
   - override /algo: ppo_student
 
 stage:
   name: student
-  task: CEER/G1Track-v0
+  task: CEER/G1EERoot-v0
 init_from: checkpoints/teacher/model.pt
 max_iterations: 3000
 

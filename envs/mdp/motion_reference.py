@@ -9,6 +9,14 @@ sits at the robot pelvis's x, y and heading. The per-step results are attributes
 * ``frame``: the raw reference (:class:`~ceer_envs.motion.library.MotionFrame`);
 * ``body_pos_target_w`` (N, B, 3), ``body_quat_target_w`` (N, B, 4),
   ``body_lin_vel_target_w``, ``body_ang_vel_target_w``: the anchored body targets.
+
+The anchored targets say how the body should be shaped, not where it should go. Where the
+pelvis should go is the *root target*: the reference pelvis's planar pose (x, y, yaw) placed
+in the world where the episode started (the robot starts on the reference), so it travels
+and turns as the clip does. It is held on a leash: when the robot lags more than
+``leash_m`` (horizontally) or ``leash_rad`` (heading) behind it, the clip's placement moves
+so that it is that far ahead and no farther. ``root_target_pos_w`` (N, 3; z: the reference
+height) and ``root_target_yaw`` (N,) hold it; :meth:`future_root_target` looks ahead.
 """
 
 from __future__ import annotations
@@ -85,11 +93,17 @@ class MotionReference(Component):
                  manifest: str | None = None, bin_s: float = 1.0, skip_categories: tuple[str, ...] = (),
                  mirrored: bool = False, failure_terms: tuple[str, ...] | None = None,
                  uniform_ratio: float = DEFAULT_UNIFORM_RATIO, extra_motions: list[str] | None = None,
-                 group_shares: dict[str, float] | None = None) -> None:
+                 group_shares: dict[str, float] | None = None, leash_m: float = 1.0,
+                 leash_rad: float = 0.8) -> None:
         """``failure_terms``: the termination terms that count as an episode's failure for the
         adaptive bins (None: any failure termination); ``uniform_ratio``: the share of episodes
         started in a uniformly drawn bin; ``group_shares``: fixed shares of them for some clip
-        folders."""
+        folders; ``leash_m``, ``leash_rad``: the longest lag of the robot's pelvis behind the root
+        target (m, rad)."""
+        if not (leash_m > 0 and leash_rad > 0):
+            raise ValueError(f"task.motion.root_leash_m, root_leash_rad: {leash_m}, {leash_rad}; expected "
+                             "positive lengths (m, rad)")
+        self.leash_m, self.leash_rad = float(leash_m), float(leash_rad)
         self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored, uniform_ratio,
                                     extra_motions, group_shares)
         self.failure_terms = failure_terms
@@ -106,6 +120,9 @@ class MotionReference(Component):
         self.clip_ids = np.zeros(n, dtype=np.int64)
         self.times_s = np.zeros(n)
         self.start_times_s = np.zeros(n)
+        self.placement = np.zeros((n, 3))
+        """Each world's placement of its clip: (x, y, yaw) of the planar motion taking the clip's
+        frame to the world's for the root target (zero at an episode's start)."""
         self._refresh(env)
 
     # -- checkpoint state: the adaptive bins
@@ -140,6 +157,7 @@ class MotionReference(Component):
         self.clip_ids[ids] = clips
         self.times_s[ids] = times
         self.start_times_s[ids] = times
+        self.placement[ids] = 0.0
 
     def _failed(self, env: CeerVectorEnv, ids: np.ndarray) -> np.ndarray:
         if self.failure_terms is None:
@@ -167,10 +185,11 @@ class MotionReference(Component):
     def ended(self) -> np.ndarray:
         return self.library.ended(self.clip_ids, self.times_s)
 
-    def future_root_w(self, horizon_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """The raw reference pelvis ``horizon_s`` ahead (clamped at each clip's end): position
-        (N, 3) and quaternion (N, 4), in the clip's frame (as ``frame``)."""
-        return self.library.root_at(self.clip_ids, self.times_s + horizon_s)
+    def future_root_target(self, horizon_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The root target ``horizon_s`` ahead (clamped at each clip's end) in the world, as the
+        clip is placed now: position (N, 3; z the reference's) and yaw (N,)."""
+        pos, quat = self.library.root_at(self.clip_ids, self.times_s + horizon_s)
+        return place_planar(self.placement, pos, math_np.yaw_from_quat(quat))
 
     def log(self, env: CeerVectorEnv) -> dict[str, float]:
         """Training: the adaptive bins' failure rate per clip folder (motion source)."""
@@ -186,6 +205,12 @@ class MotionReference(Component):
             targets = anchored_targets(env.sim.qpos, self.frame)
             (self.body_pos_target_w, self.body_quat_target_w,
              self.body_lin_vel_target_w, self.body_ang_vel_target_w) = targets
+            self.placement = leashed_placement(self.placement, self.frame.body_pos_w[:, 0],
+                                               math_np.yaw_from_quat(self.frame.body_quat_w[:, 0]),
+                                               env.sim.qpos[:, 0:2], math_np.yaw_from_quat(env.sim.qpos[:, 3:7]),
+                                               self.leash_m, self.leash_rad)
+            self.root_target_pos_w, self.root_target_yaw = place_planar(
+                self.placement, self.frame.body_pos_w[:, 0], math_np.yaw_from_quat(self.frame.body_quat_w[:, 0]))
             return
         fr = self.library.frame(self.clip_ids[ids], self.times_s[ids])
         for f in dataclasses.fields(fr):
@@ -193,6 +218,8 @@ class MotionReference(Component):
         for full, part in zip((self.body_pos_target_w, self.body_quat_target_w, self.body_lin_vel_target_w,
                                self.body_ang_vel_target_w), anchored_targets(env.sim.qpos[ids], fr), strict=True):
             full[ids] = part
+        pos, yaw = place_planar(self.placement[ids], fr.body_pos_w[:, 0], math_np.yaw_from_quat(fr.body_quat_w[:, 0]))
+        self.root_target_pos_w[ids], self.root_target_yaw[ids] = pos, yaw
 
 
 def anchored_targets(robot_qpos: np.ndarray, fr: MotionFrame) -> tuple[np.ndarray, ...]:
@@ -211,6 +238,38 @@ def anchored_targets(robot_qpos: np.ndarray, fr: MotionFrame) -> tuple[np.ndarra
     return (pos, math_np.quat_mul(dq, fr.body_quat_w), math_np.quat_rotate(dq, fr.body_lin_vel_w),
             math_np.quat_rotate(dq, fr.body_ang_vel_w))
 
+def place_planar(placement: np.ndarray, pos: np.ndarray, yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Clip-frame pelvis poses (pos (n, 3), yaw (n,)) moved by ``placement`` (n, 3: x, y, yaw of a
+    planar motion): the rotation about the world's z, then the shift. Height is kept."""
+    c, s = np.cos(placement[:, 2]), np.sin(placement[:, 2])
+    out = pos.copy()
+    out[:, 0] = c * pos[:, 0] - s * pos[:, 1] + placement[:, 0]
+    out[:, 1] = s * pos[:, 0] + c * pos[:, 1] + placement[:, 1]
+    return out, math_np.wrap_angle(yaw + placement[:, 2])
+
+
+def leashed_placement(placement: np.ndarray, ref_pos: np.ndarray, ref_yaw: np.ndarray, robot_xy: np.ndarray,
+                      robot_yaw: np.ndarray, leash_m: float, leash_rad: float) -> np.ndarray:
+    """``placement`` changed as little as keeps the placed reference pelvis within ``leash_m``
+    of the robot's pelvis horizontally and ``leash_rad`` of its heading: the heading is turned
+    about the placed pelvis (which stays put), then the position is pulled along the line to it."""
+    out = placement.copy()
+    pos, yaw = place_planar(out, ref_pos, ref_yaw)
+    yaw_lag = math_np.wrap_angle(yaw - robot_yaw)
+    turn = np.sign(yaw_lag) * np.maximum(np.abs(yaw_lag) - leash_rad, 0.0)
+    if np.any(turn):
+        c, s = np.cos(-turn), np.sin(-turn)
+        px, py = out[:, 0] - pos[:, 0], out[:, 1] - pos[:, 1]  # the placement's origin, about the pelvis
+        out[:, 0] = pos[:, 0] + c * px - s * py
+        out[:, 1] = pos[:, 1] + s * px + c * py
+        out[:, 2] = math_np.wrap_angle(out[:, 2] - turn)
+    lag = pos[:, 0:2] - robot_xy
+    dist = np.linalg.norm(lag, axis=1)
+    pull = np.maximum(dist - leash_m, 0.0) / np.maximum(dist, 1e-9)
+    out[:, 0:2] -= lag * pull[:, None]
+    return out
+
+
 def make_motion_reference(cfg: MotionCfg):
     """Component factory for EnvCfg.components: ``f(env)``, from the task's motion settings."""
     return lambda env: MotionReference(
@@ -218,4 +277,4 @@ def make_motion_reference(cfg: MotionCfg):
         skip_categories=tuple(cfg.skip_categories), mirrored=cfg.mirrored,
         failure_terms=None if cfg.bin_failures is None else tuple(cfg.bin_failures),
         uniform_ratio=cfg.bin_uniform_ratio, extra_motions=cfg.extra_motions,
-        group_shares=dict(cfg.bin_group_shares) or None)
+        group_shares=dict(cfg.bin_group_shares) or None, leash_m=cfg.root_leash_m, leash_rad=cfg.root_leash_rad)

@@ -55,6 +55,15 @@ def ref_root_ang_vel_h(env: CeerVectorEnv) -> np.ndarray:
     return state.to_heading(env, env.components["motion"].body_ang_vel_target_w[:, 0])
 
 
+def root_target_h(env: CeerVectorEnv) -> np.ndarray:
+    """The root target relative to the robot's pelvis: x, y in the heading frame (m) and the
+    heading difference (rad, wrapped). Zero while the robot keeps up with the clip. Shape: (N, 3)"""
+    m = env.components["motion"]
+    out = state.to_heading(env, m.root_target_pos_w - state.root_pos_w(env))
+    out[:, 2] = math_np.wrap_angle(m.root_target_yaw - math_np.yaw_from_quat(state.root_quat_w(env)))
+    return out
+
+
 def anchor_pos_error_h(env: CeerVectorEnv) -> np.ndarray:
     """Reference pelvis minus robot pelvis, heading frame (m). Shape: (N, 3)"""
     m = env.components["motion"]
@@ -91,15 +100,18 @@ def ee_pos_error_h(env: CeerVectorEnv) -> np.ndarray:
 
 
 def command_ee(env: CeerVectorEnv) -> np.ndarray:
-    """The 16-D EE-root command of the reference (``ceer_envs.command``): the reference pelvis's
-    motion over the next ``ROOT_HORIZON_S`` in its heading (the robot's: the reference is anchored
-    at the robot's pelvis), its height, and the reference hands in the anchored pelvis's heading
-    frame. Hand orientations are the wrist-yaw bodies' (the EE sites carry no rotation of their own).
-    """
+    """The 16-D EE-root command of the reference (``ceer_envs.command``): where the root target
+    will be ``ROOT_HORIZON_S`` from now relative to the robot's pelvis (heading frame), the
+    reference pelvis height, and the reference hands in the anchored pelvis's heading frame (the
+    robot's heading). While the robot keeps up with the clip, the root part is the clip's own
+    pelvis motion over the horizon, as :func:`ceer_envs.command.commands_from_clip` gives it; a
+    lag adds to it. Hand orientations are the wrist-yaw bodies' (the EE sites carry no rotation
+    of their own)."""
     m, f = env.components["motion"], env.components["forces"]
     hand_quat = np.stack([m.body_quat_target_w[:, b] for b in f.body_ids[:2] - 1], axis=1)
-    future_pos, future_quat = m.future_root_w(ROOT_HORIZON_S)
-    motion = root_motion_h(m.frame.body_pos_w[:, 0], m.frame.body_quat_w[:, 0], future_pos, future_quat)
+    future_pos, future_yaw = m.future_root_target(ROOT_HORIZON_S)
+    motion = root_motion_h(state.root_pos_w(env), state.root_quat_w(env), future_pos,
+                           math_np.quat_from_yaw(future_yaw))
     return ee_root_command(m.body_pos_target_w[:, 0], m.body_quat_target_w[:, 0], motion, f.x_ref_w[:, :2], hand_quat)
 
 
@@ -182,6 +194,16 @@ def root_yaw_rate_exp(env: CeerVectorEnv, sigma_rad_s: float = 0.7) -> np.ndarra
     """exp(-(w_z - w_ref_z)^2 / sigma^2): the pelvis's turning rate (world z) against the reference's."""
     target = env.components["motion"].body_ang_vel_target_w[:, 0, 2]
     return np.exp(-(state.body_ang_vel_w(env)[:, 0, 2] - target) ** 2 / sigma_rad_s**2)
+
+
+def root_pos_exp(env: CeerVectorEnv, sigma_m: float = 0.5) -> np.ndarray:
+    """exp(-|root target - pelvis|_xy^2 / sigma^2): the pelvis goes where the clip goes."""
+    return np.exp(-np.sum(root_target_h(env)[:, 0:2] ** 2, axis=1) / sigma_m**2)
+
+
+def root_yaw_exp(env: CeerVectorEnv, sigma_rad: float = 0.5) -> np.ndarray:
+    """exp(-(root target's heading - pelvis's)^2 / sigma^2): the pelvis turns as the clip does."""
+    return np.exp(-root_target_h(env)[:, 2] ** 2 / sigma_rad**2)
 
 
 def anchor_pos_exp(env: CeerVectorEnv, sigma_m: float = 0.3) -> np.ndarray:

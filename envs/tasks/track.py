@@ -34,6 +34,7 @@ def make_track_cfg(cfg: TrackTaskCfg | None = None) -> EnvCfg:
     if ob.ref_root:  # the reference root's motion, after the joints (a checkpoint without it widens)
         ref_joints["ref_root_lin_vel"] = ObsTerm(trk.ref_root_lin_vel_h, mirror=mir.vectors)
         ref_joints["ref_root_ang_vel"] = ObsTerm(trk.ref_root_ang_vel_h, mirror=mir.pseudovectors)
+        ref_joints["root_target"] = ObsTerm(trk.root_target_h, mirror=mir.planar_pose)
     points = mir.point_vectors(POINT_NAMES)
     privileged = {
         "external_force": ObsTerm(trk.external_force_h, scale=1.0 / 30.0, mirror=points),
@@ -60,6 +61,8 @@ def make_track_cfg(cfg: TrackTaskCfg | None = None) -> EnvCfg:
         "body_ang_vel": Term(trk.body_ang_vel_exp, weight=1.0, params={"sigma": 3.14}),
         "root_lin_vel": Term(trk.root_lin_vel_xy_exp, weight=0.0, params={"sigma_m_s": 0.5}),
         "root_yaw_rate": Term(trk.root_yaw_rate_exp, weight=0.0, params={"sigma_rad_s": 0.7}),
+        "root_pos": Term(trk.root_pos_exp, weight=0.0, params={"sigma_m": 0.5}),
+        "root_yaw": Term(trk.root_yaw_exp, weight=0.0, params={"sigma_rad": 0.5}),
         "anchor_pos": Term(trk.anchor_pos_exp, weight=0.5, params={"sigma_m": 0.3}),
         "anchor_rot": Term(trk.anchor_rot_exp, weight=0.5, params={"sigma_rad": 0.4}),
         "joint_pos": Term(trk.joint_pos_exp, weight=0.5, params={"sigma_rad": 0.8}),

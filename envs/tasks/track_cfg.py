@@ -49,10 +49,18 @@ class MotionCfg:
     bin_failures: list[str] | None = field(default_factory=lambda: list(FALL_TERMS))
     """Termination terms whose episodes count as failures for the bins (None: every failure
     termination); an unstable simulation always counts."""
+    root_leash_m: float = 1.0
+    """The farthest the root target (the reference pelvis placed where the episode started) runs
+    ahead of the robot's pelvis horizontally (m); beyond, the clip's placement is dragged along."""
+    root_leash_rad: float = 0.8
+    """The same for heading (rad)."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.bin_uniform_ratio <= 1.0:
             raise ValueError(f"task.motion.bin_uniform_ratio: {self.bin_uniform_ratio}; expected a share in [0, 1]")
+        if not (self.root_leash_m > 0 and self.root_leash_rad > 0):
+            raise ValueError(f"task.motion.root_leash_m, root_leash_rad: {self.root_leash_m}, {self.root_leash_rad}; "
+                             "expected positive lengths (m, rad)")
         if not self.bin_s > 0:
             raise ValueError(f"task.motion.bin_s: {self.bin_s}; expected a positive length (s)")
 
@@ -75,6 +83,10 @@ class TrackRewardsCfg(RewardWeights):
     """The pelvis's horizontal velocity against the reference's (exp, sigma 0.5 m/s)."""
     root_yaw_rate: float = 0.0
     """The pelvis's turning rate against the reference's (exp, sigma 0.7 rad/s)."""
+    root_pos: float = 0.0
+    """The pelvis's horizontal distance to the root target (exp, sigma 0.5 m): travel with the clip."""
+    root_yaw: float = 0.0
+    """The pelvis's heading against the root target's (exp, sigma 0.5 rad): turn with the clip."""
     anchor_pos: float = 0.5
     anchor_rot: float = 0.5
     joint_pos: float = 0.5
@@ -112,7 +124,8 @@ class TrackTerminationsCfg:
 @dataclass
 class TrackObservationsCfg(ObservationsCfg):
     ref_root: bool = False
-    """Add the reference pelvis's linear and angular velocity (heading frame) to ``ref_joints``."""
+    """Add the reference pelvis's linear and angular velocity (heading frame) and the root target
+    relative to the pelvis (x, y in the heading frame, yaw) to ``ref_joints``."""
 
 
 @dataclass
