@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from rsl_rl.algorithms import Distillation
 from rsl_rl.env import VecEnv
 from rsl_rl.runners import OnPolicyRunner
 from tensordict import TensorDict
@@ -37,6 +38,8 @@ from ceer_envs.vector_env import CeerVectorEnv
 CHECKPOINT_PATTERN = re.compile(r"^model_(\d+)\.pt$")
 NETWORKS = ("actor_state_dict", "critic_state_dict")
 """The networks of a checkpoint (weights, observation normaliser, action std)."""
+DISTILLATION_NETWORKS = ("student_state_dict", "teacher_state_dict")
+"""The networks of a checkpoint of rsl-rl's Distillation (stage 1 of ``ablation=no_fq``)."""
 POLICY_SETS = ("actor", "student")
 """The observation sets of rsl-rl's deployable networks (PPO's actor, Distillation's student)."""
 CURVE_TAGS = {"mean_episode_length": "Train/mean_episode_length", "mean_reward": "Train/mean_reward",
@@ -134,8 +137,10 @@ def load_checkpoint(path: Path | str) -> dict:
                          f"data ({first[:160]})") from None
     except (RuntimeError, EOFError, OSError) as exc:
         raise ValueError(f"{path}: not a readable checkpoint ({str(exc).splitlines()[0][:160]})") from None
-    if not isinstance(state, dict) or not all(k in state for k in (*NETWORKS, "iter")):
-        raise ValueError(f"{path}: not a ceer-train checkpoint (expected {', '.join(NETWORKS)} and iter)")
+    if not isinstance(state, dict) or "iter" not in state or not any(
+            all(k in state for k in networks) for networks in (NETWORKS, DISTILLATION_NETWORKS)):
+        raise ValueError(f"{path}: not a ceer-train checkpoint (expected {', '.join(NETWORKS)} and iter, or "
+                         f"Distillation's {', '.join(DISTILLATION_NETWORKS)} and iter)")
     return state
 
 
@@ -173,6 +178,51 @@ def averaged_from(state: dict) -> list[int] | None:
     """The iterations a checkpoint is the mean of (None: a plain save)."""
     its = state.get("averaged_from")
     return None if its is None else [int(i) for i in its]
+
+
+POLICY_NETWORKS = ("actor_state_dict", "student_state_dict")
+"""Where a checkpoint keeps its deployable policy: PPO's actor, or Distillation's student."""
+
+
+def policy_state_dict(state: dict, where: str = "checkpoint") -> dict:
+    """The deployable policy's weights of a checkpoint: a Distillation checkpoint's student (its
+    ``actor_state_dict``-less layout), else PPO's actor. Refuses a checkpoint with neither."""
+    if "student_state_dict" in state:
+        return state["student_state_dict"]
+    if "actor_state_dict" in state:
+        return state["actor_state_dict"]
+    raise ValueError(f"{where}: no policy weights (expected one of {', '.join(POLICY_NETWORKS)}; "
+                     f"found {sorted(k for k in state if k.endswith('_state_dict'))})")
+
+
+def algorithm_name(train_cfg: dict) -> str:
+    """The rsl-rl algorithm class of a runner config (``PPO``, ``Distillation``, ``module:Class``)."""
+    return str(train_cfg["algorithm"]["class_name"])
+
+
+def switch_algorithm(runner: CeerRunner, train_cfg: dict, log_dir: Path, learner_threads: int | None,
+                     critic_state: dict | None) -> CeerRunner:
+    """A new runner of ``train_cfg``'s algorithm on ``runner``'s env, at its iteration, whose policy
+    starts as ``runner``'s (Distillation's student becomes PPO's actor) and whose critic starts from
+    ``critic_state`` (a checkpoint with ``critic_state_dict``, e.g. the distilled teacher's). The
+    action noise starts as ``critic_state``'s actor's, as the CEER student's starts at its teacher's
+    (behaviour cloning leaves a distilled student's at its initial value). The optimizer starts fresh."""
+    policy = dict(policy_state_dict(runner.alg.save(), where=f"the {type(runner.alg).__name__} runner"))
+    source_actor = (critic_state or {}).get("actor_state_dict", {})
+    for key in [k for k in policy if k.startswith("distribution.") and k in source_actor]:
+        if policy[key].shape == source_actor[key].shape:
+            policy[key] = source_actor[key].clone()
+    runner.close_logs()
+    new = make_runner(runner.env.env, train_cfg, log_dir=log_dir, learner_threads=learner_threads)
+    load = {"actor_state_dict": policy}
+    if hasattr(new.alg, "critic"):
+        if critic_state is None or "critic_state_dict" not in critic_state:
+            raise ValueError(f"switching to {algorithm_name(train_cfg)}: no critic to start from (init_from's "
+                             "checkpoint has none)")
+        load["critic_state_dict"] = critic_state["critic_state_dict"]
+    new.alg.load(load, {"actor": True, "critic": "critic_state_dict" in load}, True)
+    new.current_learning_iteration = runner.current_learning_iteration
+    return new
 
 
 def load_networks(runner: CeerRunner, state: dict) -> None:
@@ -233,13 +283,17 @@ class CeerRunner(OnPolicyRunner):
         and, when ``set_learning_rate`` or under a fixed schedule, its ``learning_rate``; under the
         adaptive schedule a resumed run otherwise keeps the rate it had adapted to."""
         alg = self.alg
+        if algorithm.get("class_name", type(alg).__name__).split(":")[-1] != type(alg).__name__:
+            raise ValueError(f"algo.algorithm.class_name: {algorithm['class_name']}, but the runner runs "
+                             f"{type(alg).__name__} (a phase that changes it goes through switch_algorithm)")
         if "imitation" in algorithm:  # the student's stage (ceer_rl.student.StudentPPO)
             if not hasattr(alg, "imitation"):
                 raise ValueError(f"algo.algorithm.imitation: {type(alg).__name__} has no imitation stage")
             alg.imitation = bool(algorithm["imitation"])
-        alg.schedule = algorithm.get("schedule", alg.schedule)
-        alg.entropy_coef = float(algorithm.get("entropy_coef", alg.entropy_coef))
-        if set_learning_rate or alg.schedule == "fixed":
+        if hasattr(alg, "entropy_coef"):  # PPO's; Distillation has a fixed rate and no entropy
+            alg.schedule = algorithm.get("schedule", alg.schedule)
+            alg.entropy_coef = float(algorithm.get("entropy_coef", alg.entropy_coef))
+        if set_learning_rate or getattr(alg, "schedule", "fixed") == "fixed":
             alg.learning_rate = float(algorithm.get("learning_rate", alg.learning_rate))
             for group in alg.optimizer.param_groups:
                 group["lr"] = alg.learning_rate
@@ -362,8 +416,12 @@ def _input_map(groups: list[str], old_layout: dict, new_layout: dict) -> tuple:
 
 def initialize(runner: CeerRunner, state: dict) -> None:
     """Start a fresh run (iteration 0, a new optimizer) from another run's networks and env state:
-    the same layout's actor and critic, or a teacher's for a student (``StudentPPO.load``)."""
-    runner.alg.load(state, {"actor": True, "critic": True}, True)
+    the same layout's actor and critic, or a teacher's for a student (``StudentPPO.load``), or for
+    Distillation the teacher to distil (its student starts fresh)."""
+    if isinstance(runner.alg, Distillation):
+        runner.alg.load(state, {"teacher": True}, True)
+    else:
+        runner.alg.load(state, {"actor": True, "critic": True}, True)
     env_state = checkpoint_env_state(state)
     if env_state is not None:
         runner.env.env.load_state_dict(env_state)
@@ -379,9 +437,15 @@ def learn(runner: CeerRunner, iterations: int, first: bool) -> int:
 
 
 def load_policy(checkpoint: Path, env: CeerVectorEnv, train_cfg: dict):
-    """Inference policy (observations as numpy groups -> numpy actions) from a checkpoint."""
+    """Inference policy (observations as numpy groups -> numpy actions) from a checkpoint: PPO's
+    actor, or a Distillation checkpoint's student, loaded strictly into ``train_cfg``'s actor (a
+    PPO config, as a run's final one is): every weight must be there and fit."""
+    if algorithm_name(train_cfg) == "Distillation":
+        raise ValueError("load_policy: train_cfg is a Distillation config; pass the run's PPO config (its actor "
+                         "is the distilled student's network)")
+    state = load_checkpoint(checkpoint)
     runner = make_runner(env, train_cfg, log_dir=None)
-    runner.load(str(checkpoint), load_cfg={"actor": True})
+    runner.alg.load({"actor_state_dict": policy_state_dict(state, where=str(checkpoint))}, {"actor": True}, True)
     policy = runner.get_inference_policy()
 
     def act(observations: dict[str, np.ndarray]) -> np.ndarray:

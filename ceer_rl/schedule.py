@@ -6,7 +6,9 @@ from the config's own values; iterations before the first phase use the config a
 config's values are therefore the recipe's last ones, and the schedule tells how it got there.
 A phase may set ``task.*`` (the env is rebuilt at the phase's start, keeping its state) and
 ``algo.algorithm.{learning_rate, schedule, entropy_coef, imitation}`` (``imitation``: the
-student's stage, ``ceer_rl.student.StudentPPO``). ``average_saves: {first: IT, every:
+student's stage, ``ceer_rl.student.StudentPPO``) and ``algo.algorithm.{class_name, gradient_length,
+loss_type}``: another rsl-rl algorithm for the phase (``Distillation`` before PPO: the runner is
+rebuilt at the phase's start, its policy carried over). ``average_saves: {first: IT, every:
 N}`` starts a phase from the mean of the run's saves ``first, first + N, ..., start - 1``.
 """
 
@@ -19,7 +21,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from ceer_rl.config import task_of, to_dict
 
-ALGORITHM_KEYS = ("learning_rate", "schedule", "entropy_coef", "imitation")
+ALGORITHM_KEYS = ("learning_rate", "schedule", "entropy_coef", "imitation", "class_name", "gradient_length",
+                  "loss_type")
 """The keys of ``algo.algorithm`` a phase may set."""
 
 
@@ -105,6 +108,8 @@ def config_at(cfg: DictConfig, phase: Phase | None) -> DictConfig:
     """``cfg`` with ``phase``'s settings merged in (typed keys stay typed: a wrong type is an error)."""
     out = OmegaConf.merge(cfg, {})
     if phase is not None and phase.overrides:
+        if "algo" in out:  # rsl-rl's untyped dict: a phase may add another algorithm's keys
+            OmegaConf.set_struct(out.algo, False)
         out = OmegaConf.merge(out, phase.overrides)
     return out
 

@@ -28,6 +28,7 @@ from ceer_rl import schedule as sched
 from ceer_rl.average import save_paths
 from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of, to_dict
 from ceer_rl.rsl_adapter import (
+    algorithm_name,
     average_checkpoints,
     checkpoint_iteration,
     initialize,
@@ -37,6 +38,7 @@ from ceer_rl.rsl_adapter import (
     load_networks,
     make_runner,
     resume,
+    switch_algorithm,
     widen_inputs,
 )
 
@@ -58,7 +60,8 @@ def train(cfg: DictConfig) -> Path:
             raise FileNotFoundError(f"resume_from={cfg.resume_from}: no such checkpoint")
     state = load_checkpoint(ckpt) if ckpt is not None else None
     start = checkpoint_iteration(state) + 1 if state is not None else 0
-    init = load_checkpoint(Path(cfg.init_from).expanduser()) if state is None and cfg.get("init_from") else None
+    init_path = _init_path(cfg.init_from) if state is None and cfg.get("init_from") else None
+    init = load_checkpoint(init_path) if init_path is not None else None
     total = int(cfg.max_iterations)
 
     phase = sched.phase_at(phases, start)
@@ -73,7 +76,7 @@ def train(cfg: DictConfig) -> Path:
         start = resume(runner, state)
         print(f"[ceer-train] resumed from {ckpt} ({start} iterations done)", flush=True)
     elif init is not None:
-        initialize(runner, _widened(cfg, init, Path(cfg.init_from).expanduser(), env))
+        initialize(runner, _widened(cfg, init, init_path, env))
         print(f"[ceer-train] initialised from {cfg.init_from}", flush=True)
     if start >= total:
         print(f"[ceer-train] {run_dir} already has {start} of {total} iterations; nothing to do")
@@ -85,6 +88,12 @@ def train(cfg: DictConfig) -> Path:
             phase = sched.phase_at(phases, it)
             phase_cfg = sched.config_at(cfg, phase)
             entering = phase is not None and it == phase.start
+            phase_train_cfg = runner_cfg(phase_cfg)
+            if algorithm_name(phase_train_cfg) != algorithm_name(runner.cfg):
+                # e.g. Distillation, then PPO: the policy goes on, the critic starts from init_from's
+                critic = load_checkpoint(_init_path(cfg.init_from)) if cfg.get("init_from") else None
+                runner = switch_algorithm(runner, phase_train_cfg, run_dir, int(cfg.learner_threads), critic)
+                print(f"[ceer-train] iteration {it}: {algorithm_name(phase_train_cfg)} from here on", flush=True)
             phase_task = task_of(phase_cfg)
             if phase_task != task:
                 task = phase_task
@@ -101,6 +110,20 @@ def train(cfg: DictConfig) -> Path:
         runner.close_logs()
     print(f"[ceer-train] done: {run_dir} (env unstable worlds reset: {runner.env.env.unstable_count})")
     return run_dir
+
+
+def _init_path(init_from: str) -> Path:
+    """``init_from``'s checkpoint: the file, or a run folder's shipped ``model.pt`` or latest save."""
+    path = Path(init_from).expanduser()
+    if path.is_dir():
+        found = path / "model.pt" if (path / "model.pt").is_file() else latest_checkpoint(path)
+        if found is None:
+            raise FileNotFoundError(f"init_from={init_from}: the run folder has no model.pt or model_<it>.pt yet "
+                                    "(train it first, e.g. its ablation's teacher)")
+        return found
+    if not path.is_file():
+        raise FileNotFoundError(f"init_from={init_from}: no such checkpoint or run folder")
+    return path
 
 
 def _widened(cfg: DictConfig, state: dict, path: Path, env) -> dict:

@@ -7,7 +7,7 @@ defaults:
   - algo: ppo
   - _self_
   - stage: stand
-  - ablation: none
+  - ablation: ours
   - experiment: null
 
 env:

@@ -36,7 +36,7 @@ def _tiny_teacher(*motions):
 
 def test_there_are_configs():
     assert {g for g, _ in GROUP_OPTIONS} >= {"stage", "algo", "ablation", "experiment"}
-    assert set(TASK_OPTIONS) == {"g1_stand", "g1_track"}  # the typed `task` group (ConfigStore, not yaml)
+    assert set(TASK_OPTIONS) == {"g1_stand", "g1_track", "g1_ee_root"}  # the typed `task` group (ConfigStore, not yaml)
     assert not (CONF / "reward").exists() and not (CONF / "env").exists()  # both are `task` now
     cfg = _compose()
     assert set(cfg.env) == {"num_envs", "sim_threads"}
@@ -44,7 +44,7 @@ def test_there_are_configs():
 
 def test_no_force_ablation_turns_the_forces_off():
     cfg = _compose([TRACK_STAGE, "ablation=no_force", "env.num_envs=2", "env.sim_threads=1"])
-    assert cfg.task.forces.enabled is False and cfg.run_name == "no_force"
+    assert cfg.task.forces.enabled is False and cfg.run_dir == "runs/teacher/no_force"
     env = make_env(cfg)
     assert not env.components["forces"].enabled and not env.components["forces"].active.any()
 
@@ -59,11 +59,12 @@ def test_every_config_composes(group, option):
     elif not global_delta:  # global deltas have no key of their own
         assert cfg[group] is not None
     algorithm = runner_cfg(cfg)["algorithm"]["class_name"]
-    assert algorithm == ("ceer_rl.student:StudentPPO" if "student" in option else "PPO")
+    assert algorithm == ("ceer_rl.student:StudentPPO" if option in ("student", "ppo_student") else "PPO")
     assert isinstance(task_of(cfg), TASKS[cfg.stage.task].settings)  # the typed settings of the stage's task
 
 
-@pytest.mark.parametrize("stage, option", [("stand", "g1_stand"), ("teacher", "g1_track")])
+@pytest.mark.parametrize("stage, option", [("stand", "g1_stand"), ("teacher", "g1_track"),
+                                           ("student", "g1_ee_root")])
 def test_each_stage_selects_its_typed_task(stage, option):
     cfg = _compose([f"stage={stage}"])
     assert TASK_OPTIONS[option] == cfg.stage.task

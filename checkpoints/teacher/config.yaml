@@ -15,6 +15,8 @@ task:
     bin_failures:
     - anchor_height
     - anchor_orientation
+    root_leash_m: 1.0
+    root_leash_rad: 0.8
   forces:
     enabled: true
     mode_probs:
@@ -74,6 +76,9 @@ task:
     alive: 0.5
     termination: -20.0
     fall: -500.0
+    ee_rot: 0.0
+    root_pos: 0.0
+    root_yaw: 0.0
   terminations:
     anchor_height_max_m: 0.25
     anchor_orientation_max_gz: 0.8
@@ -280,3 +285,6 @@ ship:
 stage:
   name: teacher
   task: CEER/G1Track-v0
+ablation:
+  name: ours
+  teacher: checkpoints/teacher/model.pt

@@ -11,7 +11,8 @@ defaults:
 stage:
   name: student
   task: CEER/G1EERoot-v0
-init_from: checkpoints/teacher/model.pt
+init_from: ${ablation.teacher}   # ablation=ours: checkpoints/teacher/model.pt
+run_name: ${ablation.name}-seed${seed}
 max_iterations: 3000
 
 schedule:

@@ -9,6 +9,7 @@ defaults:
 stage:
   name: teacher
   task: CEER/G1Track-v0
+run_name: ${ablation.name}   # runs/teacher/ours; ablation=no_force: runs/teacher/no_force (its student's teacher)
 max_iterations: 17251
 ship:
   average_saves: 11   # the shipped file: the mean of the saves 16750, 16800, ..., 17250

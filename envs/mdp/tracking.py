@@ -123,6 +123,15 @@ def ee_impedance_exp(env: CeerVectorEnv, sigma_m: float = 0.1) -> np.ndarray:
     return np.mean(np.exp(-err / sigma_m**2), axis=1)
 
 
+def ee_rot_exp(env: CeerVectorEnv, sigma_rad: float = 0.5) -> np.ndarray:
+    """Mean over both hands of exp(-angle^2 / sigma^2), the angle between the hand (wrist-yaw body)
+    and the reference hand's anchored orientation: the orientation half of EE pose tracking."""
+    m, f = env.components["motion"], env.components["forces"]
+    hands = f.body_ids[:2] - 1
+    rel = math_np.quat_mul(math_np.quat_conj(state.body_quat_w(env)[:, hands]), m.body_quat_target_w[:, hands])
+    return np.mean(np.exp(-np.sum(math_np.quat_to_rotvec(rel) ** 2, axis=-1) / sigma_rad**2), axis=1)
+
+
 def force_excess(env: CeerVectorEnv, safe_n: float = 20.0, points: tuple[int, ...] = (0, 1, 2)) -> np.ndarray:
     """Spring force beyond a safety threshold, summed over the push points ``points`` (indices
     into left hand, right hand, torso) (N): the robot resisted.

@@ -16,6 +16,9 @@ from ceer_envs.motion.library import DEFAULT_UNIFORM_RATIO
 from ceer_envs.tasks.common import ObservationsCfg, PushCfg, RewardWeights
 
 FALL_TERMS = ("anchor_height", "anchor_orientation")
+IMITATION_REWARDS = ("body_pos", "body_rot", "body_lin_vel", "body_ang_vel", "anchor_pos", "anchor_rot",
+                     "joint_pos", "foot_contact", "torso_support")
+"""The reward terms that imitate the reference's whole body (what ``ablation=e2e`` switches off)."""
 """The one definition of a fall: the episode ended because the pelvis height or tilt left the
 reference's (or, outside any term, the simulation went unstable)."""
 
@@ -70,6 +73,8 @@ class TrackRewardsCfg(RewardWeights):
     """Weight of each reward term (``r = sum w_k f_k dt``; 0 switches a term off)."""
 
     ee_impedance: float = 1.0
+    ee_rot: float = 0.0
+    """The hands' orientation against the reference's (exp, sigma 0.5 rad)."""
     force_excess: float = -0.05
     force_excess_points: list[str] = field(default_factory=lambda: ["left_hand", "right_hand"])
     """Push points whose spring force beyond 20 N ``force_excess`` penalises."""

@@ -1,0 +1,16 @@
+# @package _global_
+# Paper Table I "Ours w/o f_q": a conventional teacher-student pipeline. The student is one MLP
+# on proprio and the EE-root command (no estimators, no teacher layout), distilled from the
+# shipped teacher with rsl-rl's Distillation on its own rollouts (DAgger), then fine-tuned by
+# PPO like ours (same iterations and rate).
+defaults:
+  - override /algo: ppo_no_fq
+ablation:
+  name: no_fq
+  teacher: checkpoints/teacher/model.pt
+schedule:
+  - start: 0          # stage 1: behaviour cloning of the teacher's actions (rsl-rl Distillation)
+    set:
+      algo: {algorithm: {class_name: Distillation, learning_rate: 3.0e-4, gradient_length: 6}}
+  - start: 1500       # stage 2: PPO fine-tuning at the config's rate
+    set: {}
