@@ -28,8 +28,9 @@ test: assets
 test-slow: assets
 	$(PY) -m pytest -q -m slow
 
+# the main job: the EE-root student's two stages from the shipped teacher (resumable: run it again)
 train: assets
-	$(VENV)/bin/ceer-train $(ARGS)
+	$(VENV)/bin/ceer-train stage=student $(ARGS)
 
 # the shipped teacher's recipe from scratch (17,251 iterations; resumable: run it again)
 train-teacher: assets
