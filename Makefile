@@ -30,7 +30,7 @@ test-slow: assets
 
 # the main job: the EE-root student's two stages from the shipped teacher (resumable: run it again)
 train: assets
-	$(VENV)/bin/ceer-train stage=student $(ARGS)
+	$(VENV)/bin/ceer-train $(ARGS)
 
 # the shipped teacher's recipe from scratch (17,251 iterations; resumable: run it again)
 train-teacher: assets

@@ -3,10 +3,10 @@
 # an experiment come last and hold only their deltas. `task` is typed: its fields and defaults
 # are the task's settings dataclass (ceer_envs/tasks/track_cfg.py, ceer_envs/tasks/stand.py).
 defaults:
-  - task: g1_stand
-  - algo: ppo
+  - task: g1_ee_root
+  - algo: ppo_student
   - _self_
-  - stage: stand
+  - stage: student
   - ablation: ours
   - experiment: null
 

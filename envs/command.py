@@ -17,9 +17,13 @@ Order of the 16 numbers (``COLUMNS``):
 
 From a clip (:func:`commands_from_clip`) the root part of frame k is the clip's pelvis motion
 from frame k to frame k + 50 (clamped at the clip's last frame, where the reference stands
-still), seen in frame k's heading. The env (``CEER/G1Track-v0``'s ``command_ee``) uses the same
-definition on its reference, whose heading is the robot's (it is anchored at the robot's
-pelvis every step). 50 Hz. A command file is a CSV with the header ``t`` + ``COLUMNS``.
+still), seen in frame k's heading. The envs (``CEER/G1Track-v0``, ``CEER/G1EERoot-v0``:
+``command_ee``) use the same definition with the robot in the reference's place: where the root
+target (the clip's pelvis placed where the episode started, ``ceer_envs.mdp.motion_reference``)
+will be one horizon from now, relative to the robot's pelvis and heading now. While the robot
+keeps up with the clip this is the clip's own motion; a lag adds to it, as a waypoint tracker's
+command grows when the robot falls behind. 50 Hz. A command file is a CSV with the header ``t``
++ ``COLUMNS``.
 """
 
 from __future__ import annotations
