@@ -3,6 +3,8 @@
   ceer-eval tracking --policy PATH --motions PATH... [--pushes off|default|springs|kicks]
                      [--episodes N] [--seed S] [--out DIR] [--num-envs N]
   ceer-eval tracking --policy PATH --split held_out ...   (the manifest's floor clips of a split)
+  ceer-eval tracking --policy STUDENT --commands FILE.csv... [--pushes off|kicks] ...
+                                                          (command files played to a student)
   ceer-eval bins --policy PATH [--top N] [--out DIR]       (where a run starts its episodes)
   ceer-eval pull --policy PATH --motions CLIP [--point torso|left_hand|right_hand] [--force-n F]
                  [--on-s T0] [--off-s T1] [--directions K] [--per-direction M] [--out DIR]
@@ -24,6 +26,9 @@ neither. Each episode's end reason is counted in ``ends``; each fall is listed i
 with what pushed the robot in the 1.5 s before it (peak spring force per point, the last kick),
 ``fall_causes`` counts them by cause and ``falls_pelvis`` by whether the pelvis sank below the
 reference's height or stayed above a reference that went down.
+``--commands``: EE-root command files (``ceer_envs.command``; ``ceer-motions commands CLIP`` writes
+one) played to a student, each from a standing start; its hands are judged against the file's
+targets, its root against the file's root part, and a fall against the file's pelvis height.
 Prints a markdown table; writes ``DIR/results.json`` atomically.
 """
 
@@ -31,14 +36,16 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 from omegaconf import DictConfig
 
+from ceer_envs import math_np
 from ceer_envs.atomic import write_json_atomic
-from ceer_envs.command import COLUMNS
+from ceer_envs.command import COLUMNS, hand_targets_w, read_command_csv, resample_commands
 from ceer_envs.mdp.motion_reference import default_manifest
 from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
 from ceer_envs.tasks import track_eval as te
@@ -85,8 +92,77 @@ def make_eval_env(cfg: DictConfig, motions: list[Path], pushes: str, num_envs: i
     return make_env(cfg, num_envs=num_envs, seed=seed, task=te.evaluation_task(task_of(cfg), motions, pushes))
 
 
-def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default", episodes: int = 20,
-                      seed: int = 0, num_envs: int = 16) -> dict:
+COMMAND_PUSHES = ("off", "kicks")
+"""The pushes a command file plays with: the springs' anchors are a clip's hands, which a command
+file does not have."""
+COMMAND_START_S = 0.5
+"""A command file's episode starts standing; the fall reference eases from the standing height to
+the commands' ``root_z`` over this long (s)."""
+
+
+def command_clips(paths: list[Path], out_dir: Path) -> dict[str, np.ndarray]:
+    """For each command file (``ceer_envs.command`` CSV): its commands at the policy rate, keyed by
+    the file's stem, and, written to ``out_dir``, a clip of the G1 standing in its default pose at
+    the commands' root height (eased from the standing height over ``COMMAND_START_S``): where its
+    episodes start and the pelvis height a fall is judged against. The clip does not walk; the
+    commands do."""
+    from ceer_envs.motion import G1Kinematics, save_motion
+    from ceer_robots.g1 import G1Options, compile_g1
+    from ceer_robots.g1.model import STAND_KEY
+
+    stand = compile_g1(G1Options(visual=False)).key(STAND_KEY).qpos
+    fps = 1.0 / 0.02
+    rows_by_name: dict[str, np.ndarray] = {}
+    for path in paths:
+        t, commands = read_command_csv(path)
+        rows = resample_commands(t, commands, fps)
+        if len(rows) < 2 or path.stem in rows_by_name:
+            raise ValueError(f"--commands {path}: " + ("fewer than 2 rows 0.02 s apart" if len(rows) < 2
+                                                       else f"another file is also named {path.stem}"))
+        k = len(rows)
+        ease = np.maximum(0.0, 1.0 - np.arange(k) / fps / COMMAND_START_S)
+        root = np.tile(stand[0:3], (k, 1))
+        root[:, 2] = rows[:, 2] + (stand[2] - rows[0, 2]) * ease
+        clip = G1Kinematics.shared().clip_from_root_and_joints(fps, root, np.tile(stand[3:7], (k, 1)),
+                                                               np.tile(stand[7:], (k, 1)), name=path.stem)
+        save_motion(clip, out_dir / f"{path.stem}.npz")
+        rows_by_name[path.stem] = rows
+    return rows_by_name
+
+
+def _commanded_hand_errors(r: te.TrackingReadout, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each hand's position and orientation error (N, 2) against the commands' (N, 16) targets."""
+    pos, quat = hand_targets_w(command, r.pelvis_pos_w, r.heading_yaw_rad)
+    rel = math_np.quat_mul(math_np.quat_conj(r.hand_quat_w), quat)
+    return np.linalg.norm(r.hand_pos_w - pos, axis=-1), np.linalg.norm(math_np.quat_to_rotvec(rel), axis=-1)
+
+
+def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: str = "default",
+                      episodes: int = 20, seed: int = 0, num_envs: int = 16,
+                      commands: list[Path] | None = None) -> dict:
+    """Play ``motions`` (their reference's commands) or ``commands`` (command files, to a policy
+    that reads only ``proprio`` and ``command_ee``) through the policy; see the module docstring."""
+    if (motions is None) == (commands is None):
+        raise ValueError("evaluate_tracking: give either motions or commands")
+    if commands is None:
+        return _evaluate(policy, list(motions), pushes, episodes, seed, num_envs, None)
+    ckpt, cfg = load_tracking_run(policy)
+    reads = runner_cfg(cfg)["obs_groups"]["actor"]
+    if not set(reads) <= {"proprio", "command_ee"}:
+        raise ValueError(f"--commands: {ckpt} reads {reads}; a command file drives a policy that reads only "
+                         "proprio and command_ee (a student)")
+    if pushes not in COMMAND_PUSHES:
+        raise ValueError(f"--commands with --pushes {pushes}: a command file plays with "
+                         f"{' or '.join(COMMAND_PUSHES)} (the spring forces' anchors are a clip's hands)")
+    with tempfile.TemporaryDirectory(prefix="ceer-commands-") as tmp:
+        rows = command_clips(list(commands), Path(tmp))
+        result = _evaluate(policy, sorted(Path(tmp).glob("*.npz")), pushes, episodes, seed, num_envs, rows)
+    result["motions"], result["commands"] = [], [str(c) for c in commands]
+    return result
+
+
+def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, seed: int, num_envs: int,
+              command_rows: dict[str, np.ndarray] | None) -> dict:
     ckpt, cfg = load_tracking_run(policy)
     n = max(1, min(num_envs, episodes))
     env = make_eval_env(cfg, motions, pushes, n, seed)
@@ -98,15 +174,29 @@ def evaluate_tracking(policy: Path, motions: list[Path], pushes: str = "default"
     traces = [EpisodeTrace(clip=names[i % len(names)], dt=env.step_dt) for i in range(episodes)]
     done_episodes = 0
     t0 = time.perf_counter()
+    def file_commands(live: np.ndarray, command: np.ndarray, ahead: int) -> np.ndarray:
+        """The command files' rows ``ahead`` of each live episode's recorded frames, where it has one."""
+        out = command.copy()
+        for w in np.flatnonzero(live >= 0):
+            rows = command_rows[traces[live[w]].clip]
+            out[w] = rows[min(len(traces[live[w]].ee_pos_err_m) + ahead, len(rows) - 1)]
+        return out
+
     while done_episodes < episodes:
         live = te.episode_ids(env)
-        env.step_inplace(act(env.observations()))
+        obs = env.observations()
+        if command_rows is not None:  # the file's command replaces the reference's
+            obs = {**obs, "command_ee": file_commands(live, obs["command_ee"], 0)}
+        env.step_inplace(act(obs))
         finished = te.episode_ended(env)
         reason = te.end_reasons(env)
         fell = te.is_fall(reason)
         r = te.readout(env)
         command = env.observations()["command_ee"]
         pos_err, rot_err = r.hand_pos_err_m, r.hand_rot_err_rad
+        if command_rows is not None:  # judged against the file's next command, as the env's would be
+            command = file_commands(live, command, 1)
+            pos_err, rot_err = _commanded_hand_errors(r, command)
         pelvis_off_m = r.pelvis_height_m - r.ref_pelvis_height_m
         for w in range(n):
             e = live[w]
@@ -192,6 +282,8 @@ def main(argv: list[str] | None = None) -> int:
     clips = p.add_mutually_exclusive_group(required=True)
     clips.add_argument("--motions", type=Path, nargs="+")
     clips.add_argument("--split", choices=SPLITS, help="the manifest's floor clips of this split")
+    clips.add_argument("--commands", type=Path, nargs="+",
+                       help="EE-root command files (CSV, `ceer-motions commands`) for a student")
     p.add_argument("--pushes", choices=PUSH_MODES, default="default",
                    help="default: training's spring forces and pelvis kicks; springs or kicks: one; off: neither")
     p.add_argument("--episodes", type=int, default=20)
@@ -221,8 +313,9 @@ def main(argv: list[str] | None = None) -> int:
         return _bins_main(args)
     if args.cmd == "pull":
         return _pull_main(args)
-    return _report(lambda: evaluate_tracking(args.policy, args.motions or split_clips(args.split), args.pushes,
-                                             args.episodes, args.seed, args.num_envs),
+    motions = None if args.commands else (args.motions or split_clips(args.split))
+    return _report(lambda: evaluate_tracking(args.policy, motions, args.pushes, args.episodes, args.seed,
+                                             args.num_envs, commands=args.commands),
                    markdown_table, args.out / "results.json")
 
 

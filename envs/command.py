@@ -151,6 +151,32 @@ def commands_from_clip(clip: MotionClip, kinematics: G1Kinematics | None = None)
     return ee_root_command(clip.root_pos_w, clip.root_quat_w, motion, hand_pos, hand_quat)
 
 
+def resample_commands(t: np.ndarray, commands: np.ndarray, fps: float = 50.0) -> np.ndarray:
+    """Commands at times ``t`` (s, increasing) as (K, 16) rows at ``fps`` from ``t[0]`` to ``t[-1]``,
+    each column interpolated linearly (a command file may have any rate)."""
+    if len(t) == 0:
+        raise ValueError("resample_commands: no commands")
+    k = int(np.floor((t[-1] - t[0]) * fps + 1e-9)) + 1
+    times = t[0] + np.arange(k) / fps
+    return np.stack([np.interp(times, t, commands[:, c]) for c in range(COMMAND_DIM)], axis=1)
+
+
+def hand_targets_w(command: np.ndarray, pelvis_pos_w: np.ndarray, heading_yaw: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The world poses the commands (N, 16) ask of the hands of robots whose pelvis is at
+    ``pelvis_pos_w`` (N, 3) with heading ``heading_yaw`` (N,): positions (N, 2, 3) and orientations
+    (N, 2, 4), left first. The hands are given in the heading frame of a pelvis at the robot's x, y
+    and the command's height ``root_z`` (as the envs' ``command_ee`` gives them)."""
+    n = command.shape[0]
+    h = math_np.quat_from_yaw(heading_yaw)
+    origin = np.concatenate((pelvis_pos_w[:, 0:2], command[:, 2:3]), axis=1)
+    pos, quat = np.empty((n, 2, 3)), np.empty((n, 2, 4))
+    for k in range(2):
+        pos[:, k] = origin + math_np.quat_rotate(h, command[:, 4 + 6 * k: 7 + 6 * k])
+        quat[:, k] = math_np.quat_mul(h, math_np.rotvec_to_quat(command[:, 7 + 6 * k: 10 + 6 * k]))
+    return pos, quat
+
+
 class CommandFileError(ValueError):
     """A command CSV breaks the format (names the file, row/column and expectation)."""
 
