@@ -5,6 +5,8 @@
   ceer-eval tracking --policy PATH --split held_out ...   (the manifest's floor clips of a split)
   ceer-eval tracking --policy STUDENT --commands FILE.csv... [--pushes off|kicks] ...
                                                           (command files played to a student)
+  ceer-eval table1 --runs RUN... [--split held_out | --motions PATH...] [--episodes N] [--out DIR]
+                                                          (Table I: each run with and without pushes)
   ceer-eval bins --policy PATH [--top N] [--out DIR]       (where a run starts its episodes)
   ceer-eval pull --policy PATH --motions CLIP [--point torso|left_hand|right_hand] [--force-n F]
                  [--on-s T0] [--off-s T1] [--directions K] [--per-direction M] [--out DIR]
@@ -290,6 +292,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--num-envs", type=int, default=16, help="worlds simulated at once")
     p.add_argument("--out", type=Path, default=Path("eval_out"))
+    t1 = sub.add_parser("table1", help="the paper's Table I for runs (ablations), with and without pushes")
+    t1.add_argument("--runs", type=Path, nargs="+", required=True, help="run folders or checkpoint folders")
+    t1_clips = t1.add_mutually_exclusive_group()
+    t1_clips.add_argument("--motions", type=Path, nargs="+")
+    t1_clips.add_argument("--split", choices=SPLITS, default="held_out")
+    t1.add_argument("--episodes", type=int, default=45, help="per run and push mode")
+    t1.add_argument("--seed", type=int, default=0)
+    t1.add_argument("--num-envs", type=int, default=16)
+    t1.add_argument("--out", type=Path, default=Path("eval_out"))
     b = sub.add_parser("bins", help="which clips a tracking run starts its episodes in (a checkpoint's adaptive bins)")
     b.add_argument("--policy", type=Path, required=True)
     b.add_argument("--top", type=int, default=10, help="clips listed, by share of episodes")
@@ -313,6 +324,11 @@ def main(argv: list[str] | None = None) -> int:
         return _bins_main(args)
     if args.cmd == "pull":
         return _pull_main(args)
+    if args.cmd == "table1":
+        from ceer_rl.table1 import format_table1, table1
+
+        return _report(lambda: table1(args.runs, args.motions or split_clips(args.split), args.episodes, args.seed,
+                                      args.num_envs), format_table1, args.out / "table1.json")
     motions = None if args.commands else (args.motions or split_clips(args.split))
     return _report(lambda: evaluate_tracking(args.policy, motions, args.pushes, args.episodes, args.seed,
                                              args.num_envs, commands=args.commands),
