@@ -46,6 +46,46 @@ def test_with_true_estimates_the_student_is_the_shipped_teacher(obs):
     assert student.obs_dim == 342 and student.teacher_dims == {"ref_joints": 58, "proprio": 151, "privileged": 133}
 
 
+def test_the_estimators_give_the_teachers_groups_and_the_policy_is_the_teachers_at_the_start(obs):
+    teacher_state = load_checkpoint(ROOT / "checkpoints" / "teacher" / "model.pt")["actor_state_dict"]
+    student = _student(obs)
+    student.load_teacher(teacher_state)
+    est = student.estimates(obs)
+    assert {g: tuple(v.shape) for g, v in est.items()} == {"ref_joints": (4, 58), "privileged": (4, 133)}
+    own = student.state_dict()
+    for k, v in teacher_state.items():  # every weight of the policy (and its normaliser, its std) is the teacher's
+        torch.testing.assert_close(own[k], v)
+
+
+def test_the_students_actions_do_not_read_the_teachers_groups(obs):
+    """No leak: changing ``privileged`` or ``ref_joints`` (labels only) leaves the actions alone."""
+    student = _student(obs)
+    student.update_normalization(obs)
+    with torch.no_grad():
+        before = student(obs).clone()
+        changed = obs.clone()
+        changed["privileged"] = torch.randn_like(obs["privileged"]) * 10
+        changed["ref_joints"] = torch.randn_like(obs["ref_joints"]) * 10
+        torch.testing.assert_close(student(changed), before, rtol=0, atol=0)
+        changed["command_ee"] = obs["command_ee"] + 0.5  # what it does read moves them
+        assert not torch.allclose(student(changed), before)
+
+
+def test_the_estimator_loss_falls_on_a_fixed_batch(obs):
+    torch.manual_seed(0)
+    student = _student(obs)
+    student.update_normalization(obs)
+    optim = torch.optim.Adam(student.estimators.parameters(), lr=1e-3)
+    first = None
+    for _ in range(60):
+        loss = sum(student.estimator_losses(obs).values())
+        first = loss.item() if first is None else first
+        optim.zero_grad()
+        loss.backward()
+        optim.step()
+    assert loss.item() < 0.3 * first
+
+
 def test_estimator_losses_train_only_the_estimators(obs):
     student = _student(obs)
     student.update_normalization(obs)
