@@ -135,15 +135,18 @@ def test_two_stage_training_from_the_teacher_resumes_in_its_stage(tmp_path):
     assert any(k.startswith("estimators.") for k in saved["actor_state_dict"])
     torch.testing.assert_close(saved["critic_state_dict"]["mlp.0.weight"].shape,
                                teacher["critic_state_dict"]["mlp.0.weight"].shape)
-    second = _train_student(run, 4)  # resumed in stage 1, then stage 2 from iteration 2
+    second = _train_student(run, 3)  # resumed in stage 1, then stage 2 from iteration 2
     assert second.returncode == 0, second.stderr[-2000:]
     assert "(1 iterations done)" in second.stdout
     assert "iterations 1..2: phase 0 (from iteration 0): algo.algorithm.imitation=True" in second.stdout
-    assert "iterations 2..4: phase 1 (from iteration 2)" in second.stdout
+    assert "iterations 2..3: phase 1 (from iteration 2)" in second.stdout
+    third = _train_student(run, 4)  # resumed in the middle of stage 2: it goes on in stage 2
+    assert third.returncode == 0, third.stderr[-2000:]
+    assert "(3 iterations done)" in third.stdout and "iterations 3..4: phase 1 (from iteration 2)" in third.stdout
     curve = {k: sorted(v) for k, v in _losses(run).items()}
     assert curve["Loss/imitation"] == [0, 1] and curve["Loss/surrogate"] == [2, 3]
     assert curve["Loss/estimator_privileged"] == [0, 1, 2, 3]  # kept in both stages
-    for k, v in teacher["actor_state_dict"].items():  # still the same teacher after the resume
+    for k, v in teacher["actor_state_dict"].items():  # still the same teacher after the resumes
         torch.testing.assert_close(load_checkpoint(run / "model_3.pt")["teacher_state_dict"][k], v)
     assert read_curve(run)["mean_episode_length"]
 
