@@ -7,6 +7,8 @@
                                                           (command files played to a student)
   ceer-eval table1 --runs RUN... [--split held_out | --motions PATH...] [--episodes N] [--out DIR]
                                                           (Table I: each run with and without pushes)
+  ceer-eval estimators --policy STUDENT [--split held_out | --motions PATH...] [--pushes P] [--out DIR]
+                                                          (f_q's and f_p's normalised errors on clips)
   ceer-eval bins --policy PATH [--top N] [--out DIR]       (where a run starts its episodes)
   ceer-eval pull --policy PATH --motions CLIP [--point torso|left_hand|right_hand] [--force-n F]
                  [--on-s T0] [--off-s T1] [--directions K] [--per-direction M] [--out DIR]
@@ -301,6 +303,16 @@ def main(argv: list[str] | None = None) -> int:
     t1.add_argument("--seed", type=int, default=0)
     t1.add_argument("--num-envs", type=int, default=16)
     t1.add_argument("--out", type=Path, default=Path("eval_out"))
+    es = sub.add_parser("estimators", help="a student's estimators against the true groups on clips")
+    es.add_argument("--policy", type=Path, required=True)
+    es_clips = es.add_mutually_exclusive_group()
+    es_clips.add_argument("--motions", type=Path, nargs="+")
+    es_clips.add_argument("--split", choices=SPLITS, default="held_out")
+    es.add_argument("--pushes", choices=PUSH_MODES, default="off")
+    es.add_argument("--episodes", type=int, default=45)
+    es.add_argument("--seed", type=int, default=0)
+    es.add_argument("--num-envs", type=int, default=16)
+    es.add_argument("--out", type=Path, default=Path("eval_out"))
     b = sub.add_parser("bins", help="which clips a tracking run starts its episodes in (a checkpoint's adaptive bins)")
     b.add_argument("--policy", type=Path, required=True)
     b.add_argument("--top", type=int, default=10, help="clips listed, by share of episodes")
@@ -324,6 +336,12 @@ def main(argv: list[str] | None = None) -> int:
         return _bins_main(args)
     if args.cmd == "pull":
         return _pull_main(args)
+    if args.cmd == "estimators":
+        from ceer_rl.estimators_report import estimator_errors, format_estimators
+
+        return _report(lambda: estimator_errors(args.policy, args.motions or split_clips(args.split), args.pushes,
+                                                args.episodes, args.seed, args.num_envs),
+                       format_estimators, args.out / "estimators.json")
     if args.cmd == "table1":
         from ceer_rl.table1 import format_table1, table1
 

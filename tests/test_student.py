@@ -166,6 +166,12 @@ def test_two_stage_training_from_the_teacher_resumes_in_its_stage(tmp_path):
     played = evaluate_tracking(run, commands=[csv_path], pushes="off", episodes=2, seed=0, num_envs=2)
     assert played["episodes"] == 2 and played["commands"] == [str(csv_path)] and list(played["per_clip"]) == ["turn"]
     assert 0 < played["frames"] <= 2 * 60 and played["root_frames"] > 0
+    # the estimators against the true groups on the clip, next to always answering the mean
+    from ceer_rl.estimators_report import estimator_errors
+
+    errors = estimator_errors(run, [clip], pushes="off", episodes=1, seed=0, num_envs=1)
+    assert set(errors["groups"]) == {"ref_joints", "privileged"} and errors["frames"] > 100
+    assert all(0 < g["normalised_mse"] < 1e3 and g["mean_baseline_mse"] > 0 for g in errors["groups"].values())
     with pytest.raises(ValueError, match="a command file plays with off or kicks"):
         evaluate_tracking(run, commands=[csv_path], pushes="default", episodes=1)
     with pytest.raises(ValueError, match="reads .*ref_joints.*a student"):

@@ -1,0 +1,79 @@
+"""``ceer-eval estimators``: how well a student's estimators rebuild the teacher's inputs on clips.
+
+The student plays each clip from its start (the tracking evaluation's variant and push protocol,
+``ceer-eval tracking``) on its own actions; at every step each estimator's output is compared with
+the true group, in the teacher's normalised units (the normaliser the teacher's policy reads them
+through, so 1.0 is the spread of a group over the teacher's training): ``normalised_mse`` per
+group (f_q: ``ref_joints``, f_p: ``privileged``), with ``mean_baseline_mse``, the error of always
+answering the teacher's training mean, beside it. Worlds the estimators were not trained on: the
+held-out clips, or any others.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+from tensordict import TensorDict
+
+from ceer_envs.tasks import track_eval as te
+from ceer_rl.eval import load_tracking_run, make_eval_env
+from ceer_rl.export import student_policy
+from ceer_rl.student import TEACHER_GROUPS
+
+
+def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", episodes: int = 20, seed: int = 0,
+                     num_envs: int = 16) -> dict:
+    _, cfg = load_tracking_run(policy)
+    student = student_policy(policy)[0].student
+    n = max(1, min(num_envs, episodes))
+    env = make_eval_env(cfg, motions, pushes, n, seed)
+    names = te.clip_names(env)
+    te.play_clips(env, [i % len(names) for i in range(episodes)])
+    env.reset(seed=seed)
+    spans, start = {}, 0
+    for g in TEACHER_GROUPS:
+        spans[g] = slice(start, start + student.teacher_dims[g])
+        start += student.teacher_dims[g]
+    estimated_groups = [g for g in TEACHER_GROUPS if g in student.estimators]
+    sums = {g: 0.0 for g in estimated_groups}
+    base = {g: 0.0 for g in estimated_groups}
+    frames = 0
+    finished_episodes = 0
+    while finished_episodes < episodes:
+        live = te.episode_ids(env) >= 0
+        obs = TensorDict({k: torch.from_numpy(v.copy()) for k, v in env.observations().items()},
+                         batch_size=[env.num_envs])
+        with torch.inference_mode():
+            est = student.estimates(obs)
+            x = student.teacher_input(obs, est)
+            estimated = student.obs_normalizer(x).numpy()
+            true = student.obs_normalizer(student.true_teacher_input(obs)).numpy()
+            actions = student.action_mean(x).numpy()
+        for g in estimated_groups:
+            err = (estimated[:, spans[g]] - true[:, spans[g]]) ** 2
+            sums[g] += float(err.mean(axis=1)[live].sum())
+            base[g] += float((true[:, spans[g]] ** 2).mean(axis=1)[live].sum())
+        frames += int(live.sum())
+        env.step_inplace(actions)
+        finished_episodes += int((te.episode_ended(env) & live).sum())
+        if not (te.episode_ids(env) >= 0).any():
+            break
+    if frames == 0:
+        raise ValueError("estimator_errors: no frames played")
+    return {"policy": str(policy), "motions": [str(m) for m in motions], "pushes": pushes, "seed": seed,
+            "episodes": episodes, "frames": frames,
+            "groups": {g: {"normalised_mse": sums[g] / frames, "mean_baseline_mse": base[g] / frames}
+                       for g in estimated_groups}}
+
+
+def format_estimators(result: dict) -> str:
+    lines = ["| estimator | group | normalised MSE | always the mean |", "|---|---|---:|---:|"]
+    who = {"ref_joints": "f_q", "privileged": "f_p"}
+    for g, r in result["groups"].items():
+        lines.append(f"| {who.get(g, g)} | {g} | {r['normalised_mse']:.4f} | {r['mean_baseline_mse']:.4f} |")
+    lines.append("")
+    lines.append(f"{result['frames']:,} frames of {result['episodes']} episodes, pushes {result['pushes']}, "
+                 f"seed {result['seed']}")
+    return "\n".join(lines)
+
