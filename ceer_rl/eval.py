@@ -347,9 +347,12 @@ def main(argv: list[str] | None = None) -> int:
 
         return _report(lambda: table1(args.runs, args.motions or split_clips(args.split), args.episodes, args.seed,
                                       args.num_envs), format_table1, args.out / "table1.json")
-    motions = None if args.commands else (args.motions or split_clips(args.split))
-    return _report(lambda: evaluate_tracking(args.policy, motions, args.pushes, args.episodes, args.seed,
-                                             args.num_envs, commands=args.commands),
+    def compute():
+        motions = None if args.commands else (args.motions or split_clips(args.split))
+        return evaluate_tracking(args.policy, motions, args.pushes, args.episodes, args.seed, args.num_envs,
+                                 commands=args.commands)
+
+    return _report(compute,
                    markdown_table, args.out / "results.json")
 
 

@@ -72,29 +72,30 @@ def test_each_stage_selects_its_typed_task(stage, option):
 
 
 def test_reward_weight_override_reaches_env():
-    cfg = _compose(["task.rewards.alive=3.5", "env.num_envs=2", "env.sim_threads=1"])
+    cfg = _compose(["stage=stand", "task.rewards.alive=3.5", "env.num_envs=2", "env.sim_threads=1"])
     env = make_env(cfg)
     assert env.rewards.terms["alive"].weight == 3.5
     assert env.num_envs == 2
 
 
 def test_zero_weight_term_is_skipped():
-    env = make_env(_compose(["task.rewards.torque=0", "env.num_envs=2", "env.sim_threads=1"]))
+    env = make_env(_compose(["stage=stand", "task.rewards.torque=0", "env.num_envs=2", "env.sim_threads=1"]))
     assert "torque" not in env.rewards.terms
 
 
 def test_unknown_reward_name_is_an_error():
     # an override of a term that is not a field of the rewards fails at compose time, naming it
     with pytest.raises(ConfigCompositionException, match=r"task\.rewards\.not_a_term"):
-        _compose(["task.rewards.not_a_term=1.0", "env.num_envs=2"])
+        _compose(["stage=stand", "task.rewards.not_a_term=1.0", "env.num_envs=2"])
     # Hydra's `+` adds the key past the structured config: building the env names it
-    cfg = _compose(["+task.rewards.not_a_term=1.0", "env.num_envs=2"])
+    cfg = _compose(["stage=stand", "+task.rewards.not_a_term=1.0", "env.num_envs=2"])
     with pytest.raises(ValueError, match=r"task\.rewards\.not_a_term: not a field of StandRewardsCfg"):
         make_env(cfg)
 
 
 def test_task_settings_reach_the_task():
-    env = make_env(_compose(["task.observations.joint_pos_history=5", "env.num_envs=2", "env.sim_threads=1"]))
+    env = make_env(_compose(["stage=stand", "task.observations.joint_pos_history=5", "env.num_envs=2",
+                             "env.sim_threads=1"]))
     assert env.obs_groups["proprio"].histories["joint_pos_rel"].shape == (2, 5, 29)
 
 

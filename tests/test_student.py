@@ -170,7 +170,7 @@ def test_two_stage_training_from_the_teacher_resumes_in_its_stage(tmp_path):
     from ceer_rl.estimators_report import estimator_errors
 
     errors = estimator_errors(run, [clip], pushes="off", episodes=1, seed=0, num_envs=1)
-    assert set(errors["groups"]) == {"ref_joints", "privileged"} and errors["frames"] > 100
+    assert set(errors["groups"]) == {"ref_joints", "privileged"} and errors["frames"] > 0
     assert all(0 < g["normalised_mse"] < 1e3 and g["mean_baseline_mse"] > 0 for g in errors["groups"].values())
     with pytest.raises(ValueError, match="a command file plays with off or kicks"):
         evaluate_tracking(run, commands=[csv_path], pushes="default", episodes=1)

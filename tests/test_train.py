@@ -11,7 +11,7 @@ import torch
 from ceer_envs import make_vec_env
 from ceer_rl.rsl_adapter import RslVecEnv, latest_checkpoint, load_checkpoint
 
-TINY = ["env.num_envs=8", "env.sim_threads=1", "algo.num_steps_per_env=4", "algo.save_interval=1",
+TINY = ["stage=stand", "env.num_envs=8", "env.sim_threads=1", "algo.num_steps_per_env=4", "algo.save_interval=1",
         "algo.actor.hidden_dims=[16]", "algo.critic.hidden_dims=[16]"]
 
 

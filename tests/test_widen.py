@@ -28,15 +28,15 @@ def test_the_widened_teacher_acts_as_the_shipped_one_whatever_the_new_inputs():
     narrow_cfg, wide_cfg = _cfg(), _cfg("task.observations.ref_root=true")
     narrow_env, wide_env = make_env(narrow_cfg), make_env(wide_cfg)
     old, new = narrow_env.observation_layout(), wide_env.observation_layout()
-    assert [t["term"] for t in new["ref_joints"]][-2:] == ["ref_root_lin_vel", "ref_root_ang_vel"]
+    assert [t["term"] for t in new["ref_joints"]][-3:] == ["ref_root_lin_vel", "ref_root_ang_vel", "root_target"]
     wide = widen_inputs(teacher, runner_cfg(shipped_cfg)["obs_groups"], old, new)
-    assert wide["actor_state_dict"]["mlp.0.weight"].shape == (256, 348)
+    assert wide["actor_state_dict"]["mlp.0.weight"].shape == (256, 351)
     narrow_runner = make_runner(narrow_env, runner_cfg(narrow_cfg), log_dir=None)
     load_networks(narrow_runner, teacher)
     wide_runner = make_runner(wide_env, runner_cfg(wide_cfg), log_dir=None)
     load_networks(wide_runner, wide)
     obs = RslVecEnv(wide_env).get_observations()
-    obs["ref_joints"][:, 58:] = torch.randn(3, 6) * 3.0  # the added inputs, anything
+    obs["ref_joints"][:, 58:] = torch.randn(3, 9) * 3.0  # the added inputs, anything
     narrow_obs = obs.clone()
     narrow_obs["ref_joints"] = obs["ref_joints"][:, :58]
     with torch.no_grad():
