@@ -18,7 +18,7 @@ def _sweep(tmp_path, launcher):
     return proc
 
 
-@pytest.mark.parametrize("launcher", ["submitit_local", "ceer_joblib"])
+@pytest.mark.parametrize("launcher", ["submitit_local", pytest.param("ceer_joblib", marks=pytest.mark.slow)])
 def test_a_sweep_runs_each_job_in_its_folder_and_resumes_the_unfinished(tmp_path, launcher):
     _sweep(tmp_path, launcher)
     runs = {s: tmp_path / f"stand-s{s}" for s in (0, 1)}
