@@ -187,3 +187,40 @@ def test_generate_folder_names_the_folder_and_the_clips(tmp_path, monkeypatch, c
     assert "manifest" in capsys.readouterr().err
     assert sorted(p.name for p in (tmp_path / "motions").iterdir()) == ["procedural", "procedural_more"]
     assert [p.name for p in (tmp_path / "motions/procedural").iterdir()] == ["procedural_s3_000.npz"]
+
+
+@pytest.mark.parametrize("kind", ["wipe", "write", "hold_squat", "stand_reach"])
+def test_task_segments_do_what_they_say(gen, kind):
+    """``--tasks`` clips (the student's unseen evaluation set): a wipe goes back and forth, writing
+    stays in a whiteboard's plane at chest height, a hold goes down into a squat and back up, a
+    standing reach keeps the pelvis up."""
+    from ceer_envs.motion.procedural import WIPE, WRITE, is_tasks
+
+    tasks = ProceduralGenerator(gen.kin, tasks=True)
+    tasks.segment_weights = {kind: 1.0}  # one kind only
+    clip = tasks.generate(8.0, seed=3)
+    assert is_tasks(clip) and clip.validate() is clip
+    pelvis_z = clip.root_pos_w[:, 2]
+    hands = np.stack([clip.body_pos_w[:, clip.body_index(b)] for b in ("left_wrist_yaw_link",
+                                                                        "right_wrist_yaw_link")], axis=1)
+    if kind == "hold_squat":
+        assert pelvis_z.min() < 0.67 and pelvis_z[-1] > 0.70
+    elif kind == "stand_reach":
+        assert pelvis_z[10:].min() > 0.68
+    else:
+        worker = int(np.argmax(hands[:, :, 2].max(axis=0)))  # the working hand is the higher one
+        if kind == "write":
+            assert hands[-1, worker, 2] > WRITE["z"][0] - 0.1  # up at the board
+        else:
+            lo, hi = WIPE["z"]
+            z = hands[len(hands) // 2:, worker, 2]
+            assert lo - 0.1 < z.mean() < hi + 0.1
+            xy = hands[len(hands) // 3:, worker, :2] - hands[len(hands) // 3:, worker, :2].mean(axis=0)
+            axis = np.argmax(xy.std(axis=0))
+            reversals = np.sum(np.diff(np.sign(np.diff(xy[:, axis]))) != 0)
+            assert xy[:, axis].max() - xy[:, axis].min() > 0.08 and reversals >= 3
+
+
+def test_task_clips_are_no_stoop_clips():
+    with pytest.raises(ValueError, match="take no stoops"):
+        ProceduralGenerator(tasks=True, stoop_weight=0.2)

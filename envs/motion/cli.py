@@ -3,7 +3,7 @@
   ceer-motions fetch                 the pinned G1 clips, converted, and the pinned human clips, retargeted
   ceer-motions retarget [--force]    retarget the pinned human clips (OMOMO, climbs, LAFAN BVH) to the G1
   ceer-motions amass CLIP... --body-model model.npz --out DIR   retarget your AMASS (SMPL-H) clips
-  ceer-motions generate --minutes M [--seed S] [--balanced] [--stoops] [--folder F]  procedural clips (IK)
+  ceer-motions generate --minutes M [--seed S] [--balanced] [--stoops | --tasks] [--folder F]  procedural clips (IK)
   ceer-motions manifest [--out F]    (re)write motion_data/manifest.yaml from the library
   ceer-motions inspect [PATH ...]    quality table (default: every clip of the library)
   ceer-motions commands CLIP --out F.csv   the clip's 16-D EE-root commands as a command file
@@ -85,23 +85,30 @@ def cmd_generate(args) -> int:
         ProceduralGenerator,
         generator_version,
         is_balanced,
+        is_tasks,
         stoop_weight,
     )
 
     balanced = bool(getattr(args, "balanced", False))
     stoops = STOOPS_CLI_WEIGHT if getattr(args, "stoops", False) else 0.0
+    tasks = bool(getattr(args, "tasks", False))
+    if tasks and (stoops or balanced):
+        print("ceer-motions: error: --tasks makes task clips; it takes neither --stoops nor --balanced",
+              file=sys.stderr)
+        return 2
     # stoop clips go to a folder of their own: the manifest's procedural clips stay as they are
-    folder = getattr(args, "folder", None) or ("procedural_stoop" if stoops else "procedural")
+    default = "procedural_stoop" if stoops else "eval_tasks" if tasks else "procedural"
+    folder = getattr(args, "folder", None) or default
     if Path(folder).name != folder or folder in ("", ".", ".."):
         print(f"ceer-motions: error: --folder {folder!r}: expected a plain folder name in {library_dir()} "
               "(no slashes)", file=sys.stderr)
         return 2
-    if stoops and folder == "procedural":
-        print("ceer-motions: error: --stoops --folder procedural would remake the manifest's procedural clips "
-              "with stoops; pick another folder", file=sys.stderr)
+    if (stoops or tasks) and folder == "procedural":
+        print("ceer-motions: error: --folder procedural with --stoops or --tasks would remake the manifest's "
+              "procedural clips; pick another folder", file=sys.stderr)
         return 2
     out_dir = library_dir() / folder
-    gen = ProceduralGenerator(balanced=balanced, stoop_weight=stoops)
+    gen = ProceduralGenerator(balanced=balanced, stoop_weight=stoops, tasks=tasks)
     n = max(1, int(round(args.minutes * 60.0 / args.clip_s)))
     total = 0.0
     for i in range(n):
@@ -109,8 +116,8 @@ def cmd_generate(args) -> int:
         path = out_dir / f"{name}.npz"
         if path.exists() and not args.force:  # resumable: clips are deterministic by (seed, index, version)
             cached = load_motion(path)
-            if (generator_version(cached), is_balanced(cached), stoop_weight(cached)) == \
-                    (GENERATOR_VERSION, balanced, stoops):
+            if (generator_version(cached), is_balanced(cached), stoop_weight(cached), is_tasks(cached)) == \
+                    (GENERATOR_VERSION, balanced, stoops, tasks):
                 total += cached.duration_s
                 continue
             print(f"{path.name}: made by generator version {generator_version(cached)}"
@@ -125,7 +132,7 @@ def cmd_generate(args) -> int:
     return 0
 
 
-GENERATE_KEYS = {"minutes": float, "seed": int, "stoops": bool, "balanced": bool, "clip_s": float}
+GENERATE_KEYS = {"minutes": float, "seed": int, "stoops": bool, "balanced": bool, "clip_s": float, "tasks": bool}
 
 
 def generated_folders(path: Path | None = None) -> dict[str, dict]:
@@ -164,7 +171,7 @@ def cmd_generate_all(args) -> int:
         ns = argparse.Namespace(minutes=kwargs.get("minutes", 30.0), seed=kwargs.get("seed", 0),
                                 clip_s=kwargs.get("clip_s", 60.0), force=args.force,
                                 balanced=kwargs.get("balanced", False), stoops=kwargs.get("stoops", False),
-                                folder=folder)
+                                tasks=kwargs.get("tasks", False), folder=folder)
         rc = cmd_generate(ns)
         if rc:
             return rc
@@ -246,6 +253,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--balanced", action="store_true",
                    help="hold the CoM on the LIPM path of a planned ZMP (remakes unbalanced clips; "
                         "without it, balanced clips are remade unbalanced)")
+    p.add_argument("--tasks", action="store_true",
+                   help="task clips the library does not train on (standing reaches, wiping, writing, holds "
+                        "with a squat), for evaluation; into eval_tasks unless --folder")
     p.add_argument("--stoops", action="store_true",
                    help="add fast picks from the floor (a third of the segments) and write the clips to "
                         "procedural_stoop/, outside the manifest; train on them with "

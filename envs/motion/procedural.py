@@ -58,6 +58,16 @@ REGIONS: dict[str, dict] = {
 }
 SEGMENT_WEIGHTS = {"reach": 0.7, "step": 0.15, "turn": 0.15}
 """The segment kinds' probabilities; ``stoop_weight`` adds ``stoop`` (the others scale down)."""
+TASK_SEGMENT_WEIGHTS = {"stand_reach": 0.3, "wipe": 0.25, "write": 0.25, "hold_squat": 0.2}
+"""``ceer-motions generate --tasks``: clips of the manipulation tasks the student is judged on and
+the library does not train on: standing reaches (no squat), one hand wiping a table surface, one
+hand writing strokes on a whiteboard, and two-hand holds taken down into a squat and back up."""
+WIPE = {"x": (0.30, 0.45), "y": (0.10, 0.30), "z": (0.70, 0.85), "amp": (0.08, 0.15), "cycles": (3, 6),
+        "half_s": (0.4, 0.6)}
+"""A wipe: back and forth along x or y on a table top at standing height (m, s)."""
+WRITE = {"x": (0.35, 0.45), "y": (0.05, 0.30), "z": (0.95, 1.20), "stroke_m": 0.06, "strokes": (5, 9),
+         "stroke_s": (0.25, 0.45)}
+"""Writing: strokes of up to ``stroke_m`` in the plane of a whiteboard at chest height (m, s)."""
 STOOP: dict[str, tuple[float, float]] = {
     # the bottom of a two-hand pick from the floor, from the human box pick-ups in the library
     # (OMOMO / holosoma ``sub3_largebox_*``: pelvis at 0.48-0.57 m pitched 0.9-1.2 rad, hips at
@@ -126,15 +136,19 @@ class ProceduralGenerator:
     """Seeded generator of procedural clips on the project's G1."""
 
     def __init__(self, kinematics: G1Kinematics | None = None, ik_iterations: int = 3,
-                 balanced: bool = False, stoop_weight: float = 0.0) -> None:
+                 balanced: bool = False, stoop_weight: float = 0.0, tasks: bool = False) -> None:
         if not 0.0 <= stoop_weight < 1.0:
             raise ValueError(f"stoop_weight: expected a probability in [0, 1), got {stoop_weight}")
+        if tasks and stoop_weight > 0:
+            raise ValueError("tasks: the task segments (TASK_SEGMENT_WEIGHTS) take no stoops")
         self.stoop_weight = float(stoop_weight)
         """The ``stoop`` segments' probability; stored in each clip as ``extras["stoop_weight"]``."""
+        self.tasks = bool(tasks)
+        """Task segments (``TASK_SEGMENT_WEIGHTS``) instead of the library's; stored as ``extras["tasks"]``."""
         weights = {k: (1.0 - self.stoop_weight) * w for k, w in SEGMENT_WEIGHTS.items()}
         if self.stoop_weight > 0:
             weights["stoop"] = self.stoop_weight
-        self.segment_weights = weights
+        self.segment_weights = dict(TASK_SEGMENT_WEIGHTS) if self.tasks else weights
         self.balanced = balanced
         """Hold the CoM on the LIPM path of a planned ZMP (module docstring); stored in each
         clip as ``extras["balanced"]``."""
@@ -194,9 +208,12 @@ class ProceduralGenerator:
         return _Targets(pelvis[:2].copy(), float(pelvis[2]), 0.0, 0.0, hands, feet)
 
     # ----------------------------------------------------------- target sampling
-    def _sample_reach(self, rng: np.random.Generator, cur: _Targets) -> _Targets:
+    def _sample_reach(self, rng: np.random.Generator, cur: _Targets, regions: tuple[str, ...] | None = None
+                      ) -> _Targets:
+        """New hand targets in a region (default: any, by the library's shares; ``regions``: one of
+        these, uniformly) and the pelvis pose that goes with them."""
         new = cur.copy()
-        region = rng.choice(list(REGIONS), p=[0.25, 0.2, 0.2, 0.2, 0.15])
+        region = rng.choice(list(REGIONS), p=[0.25, 0.2, 0.2, 0.2, 0.15]) if regions is None else rng.choice(regions)
         r = REGIONS[region]
         x, z = rng.uniform(*r["x"]), rng.uniform(*r["z"])
         hands = np.empty((2, 3))
@@ -218,6 +235,48 @@ class ProceduralGenerator:
         new.pelvis_pitch = float(rng.uniform(-0.05, 0.25) if low < 0.5 else rng.uniform(-0.05, 0.1))
         new.pelvis_yaw = cur.pelvis_yaw + float(rng.uniform(-0.2, 0.2))
         return new
+
+    def _standing(self, rng: np.random.Generator, cur: _Targets, worker: int) -> _Targets:
+        """``cur`` standing up straight with the hand other than ``worker`` at rest."""
+        new = cur.copy()
+        rest, other = REGIONS["rest"], 1 - worker
+        new.hands_h[other] = (rng.uniform(*rest["x"]), (1.0 if other == 0 else -1.0) * rng.uniform(*rest["y"]),
+                              rng.uniform(*rest["z"]))
+        new.pelvis_z, new.pelvis_pitch = float(rng.uniform(0.73, 0.77)), float(rng.uniform(-0.02, 0.08))
+        return new
+
+    def _sample_strokes(self, rng: np.random.Generator, cur: _Targets, kind: str) -> list[tuple[_Targets, float]]:
+        """A wipe or writing: (targets, seconds to reach them) from the approach to the last stroke;
+        one hand works, the other rests."""
+        k = int(rng.integers(2))
+        side = 1.0 if k == 0 else -1.0
+        start = self._standing(rng, cur, k)
+        spec = WIPE if kind == "wipe" else WRITE
+        p0 = np.array([rng.uniform(*spec["x"]), side * rng.uniform(*spec["y"]), rng.uniform(*spec["z"])])
+        start.hands_h[k] = p0
+        moves = [(start, float(rng.uniform(1.0, 1.8)))]
+        if kind == "wipe":
+            axis, amp = int(rng.integers(2)), float(rng.uniform(*WIPE["amp"]))
+            for i in range(2 * int(rng.integers(WIPE["cycles"][0], WIPE["cycles"][1] + 1))):
+                t = start.copy()
+                t.hands_h[k, axis] += amp * (1.0 if i % 2 == 0 else -1.0)
+                moves.append((t, float(rng.uniform(*WIPE["half_s"]))))
+        else:
+            for _ in range(int(rng.integers(WRITE["strokes"][0], WRITE["strokes"][1] + 1))):
+                t = start.copy()
+                t.hands_h[k, 1:3] += rng.uniform(-WRITE["stroke_m"], WRITE["stroke_m"], 2)  # in the board's plane
+                moves.append((t, float(rng.uniform(*WRITE["stroke_s"]))))
+        return moves
+
+    def _sample_hold_squat(self, rng: np.random.Generator, cur: _Targets) -> tuple[_Targets, _Targets]:
+        """A two-hand hold standing, and the same hold carried down into a squat."""
+        up = self._sample_reach(rng, cur, regions=("hold",))
+        up.pelvis_z, up.pelvis_pitch = float(rng.uniform(0.73, 0.77)), 0.0
+        down = up.copy()
+        down.pelvis_z = float(rng.uniform(0.55, 0.65))
+        down.pelvis_pitch = float(rng.uniform(0.0, 0.15))
+        down.hands_h[:, 2] -= (up.pelvis_z - down.pelvis_z) * float(rng.uniform(0.5, 1.0))
+        return up, down
 
     def _sample_stoop(self, rng: np.random.Generator, cur: _Targets) -> tuple[_Targets, _Targets]:
         """The bottom of a pick from the floor and the carry pose after it (``STOOP``)."""
@@ -339,6 +398,24 @@ class ProceduralGenerator:
                 move(low, up, float(rng.uniform(*STOOP["up_s"])))
                 cur = up
                 move(cur, cur, float(rng.uniform(0.2, 0.8)))
+            elif kind == "stand_reach":
+                nxt = self._sample_reach(rng, cur, regions=("table", "whiteboard", "hold", "rest"))
+                nxt.pelvis_z, nxt.pelvis_pitch = max(nxt.pelvis_z, 0.72), min(nxt.pelvis_pitch, 0.08)
+                move(cur, nxt, float(rng.uniform(1.0, 2.0)))
+                cur = nxt
+                move(cur, cur, float(rng.uniform(0.5, 1.2)))
+            elif kind in ("wipe", "write"):
+                for nxt, seconds in self._sample_strokes(rng, cur, kind):
+                    move(cur, nxt, seconds)
+                    cur = nxt
+                move(cur, cur, float(rng.uniform(0.3, 0.8)))
+            elif kind == "hold_squat":
+                up, down = self._sample_hold_squat(rng, cur)
+                move(cur, up, float(rng.uniform(1.2, 2.0)))
+                move(up, down, float(rng.uniform(1.2, 2.0)))
+                move(down, down, float(rng.uniform(0.8, 1.5)))
+                move(down, up, float(rng.uniform(1.2, 2.0)))
+                cur = up
             elif kind == "reach":
                 nxt = self._sample_reach(rng, cur)
                 move(cur, nxt, float(rng.uniform(1.0, 2.5)))
@@ -397,6 +474,7 @@ class ProceduralGenerator:
         clip.extras["generator_version"] = np.array(GENERATOR_VERSION)
         clip.extras["balanced"] = np.array(self.balanced)
         clip.extras["stoop_weight"] = np.array(self.stoop_weight)
+        clip.extras["tasks"] = np.array(self.tasks)
         return clip
 
 
@@ -408,6 +486,11 @@ def generator_version(clip: MotionClip) -> int:
 def is_balanced(clip: MotionClip) -> bool:
     """Whether a procedural clip was made with ``balanced=True`` (clips before the flag: no)."""
     return bool(clip.extras.get("balanced", False))
+
+
+def is_tasks(clip: MotionClip) -> bool:
+    """Whether a clip was made of task segments (``TASK_SEGMENT_WEIGHTS``; False for older clips)."""
+    return bool(clip.extras.get("tasks", False))
 
 
 def stoop_weight(clip: MotionClip) -> float:
