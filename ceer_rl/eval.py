@@ -49,12 +49,18 @@ from omegaconf import DictConfig
 
 from ceer_envs import math_np
 from ceer_envs.atomic import write_json_atomic
-from ceer_envs.command import COLUMNS, hand_targets_w, read_command_csv, resample_commands
+from ceer_envs.command import (
+    COLUMNS,
+    hand_targets_w,
+    read_command_csv,
+    resample_commands,
+    standing_start_height_m,
+)
 from ceer_envs.mdp.motion_reference import default_manifest
 from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
 from ceer_envs.tasks import track_eval as te
 from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of
-from ceer_rl.metrics import FALL_WINDOW_S, SPRING_CAUSE_N, EpisodeTrace, summarize, wilson_interval
+from ceer_rl.metrics import EpisodeTrace, markdown_table, summarize
 from ceer_rl.rsl_adapter import latest_checkpoint, load_policy
 
 TRACKING_TASKS = ("CEER/G1Track-v0", "CEER/G1EERoot-v0")
@@ -99,15 +105,10 @@ def make_eval_env(cfg: DictConfig, motions: list[Path], pushes: str, num_envs: i
 COMMAND_PUSHES = ("off", "kicks")
 """The pushes a command file plays with: the springs' anchors are a clip's hands, which a command
 file does not have."""
-COMMAND_START_S = 0.5
-"""A command file's episode starts standing; the fall reference eases from the standing height to
-the commands' ``root_z`` over this long (s)."""
-
-
 def command_clips(paths: list[Path], out_dir: Path) -> dict[str, np.ndarray]:
     """For each command file (``ceer_envs.command`` CSV): its commands at the policy rate, keyed by
     the file's stem, and, written to ``out_dir``, a clip of the G1 standing in its default pose at
-    the commands' root height (eased from the standing height over ``COMMAND_START_S``): where its
+    the commands' root height (eased from the standing height over ``ceer_envs.command.COMMAND_START_S``): where its
     episodes start and the pelvis height a fall is judged against. The clip does not walk; the
     commands do."""
     from ceer_envs.motion import G1Kinematics, save_motion
@@ -124,9 +125,8 @@ def command_clips(paths: list[Path], out_dir: Path) -> dict[str, np.ndarray]:
             raise ValueError(f"--commands {path}: " + ("fewer than 2 rows 0.02 s apart" if len(rows) < 2
                                                        else f"another file is also named {path.stem}"))
         k = len(rows)
-        ease = np.maximum(0.0, 1.0 - np.arange(k) / fps / COMMAND_START_S)
         root = np.tile(stand[0:3], (k, 1))
-        root[:, 2] = rows[:, 2] + (stand[2] - rows[0, 2]) * ease
+        root[:, 2] = standing_start_height_m(rows[:, 2], float(stand[2]), fps)
         clip = G1Kinematics.shared().clip_from_root_and_joints(fps, root, np.tile(stand[3:7], (k, 1)),
                                                                np.tile(stand[7:], (k, 1)), name=path.stem)
         save_motion(clip, out_dir / f"{path.stem}.npz")
@@ -243,38 +243,6 @@ def split_clips(split: str) -> list[Path]:
         raise FileNotFoundError(f"--split {split}: {len(missing)} clips of {default_manifest()} are not in the "
                                 f"library (first: {missing[0]}); run `make assets`")
     return paths
-
-
-def markdown_table(result: dict) -> str:
-    cols = ("episodes", "ee_pos_rmse_m", "ee_pos_std_m", "ee_rot_err_rad", "ee_rot_std_rad", "ee_jerk_rms",
-            "joint_rmse_rad", "root_disp_err_m", "root_yaw_err_rad", "fall_rate", "ee_lost_rate")
-    lines = ["| clip | " + " | ".join(cols) + " |", "|---|" + "---:|" * len(cols)]
-
-    def row(name, r):
-        # results.json files written before root tracking was reported lack its columns
-        cells = [f"{r[c]:.4g}" if isinstance(r.get(c), float) else str(r.get(c, "-")) for c in cols]
-        return f"| {name} | " + " | ".join(cells) + " |"
-
-    lines += [row(name, r) for name, r in result["per_clip"].items()]
-    lines.append(row("**all**", result))
-    lines.append("")
-    lines.append("episode ends: " + ", ".join(f"{k} {v}" for k, v in result["ends"].items()))
-    falls = [f"{name} at {', '.join(f'{t:g}' for t in r['fall_times_s'])} s"
-             for name, r in result["per_clip"].items() if r["fall_times_s"]]
-    # results.json files written before the interval was reported: work it out from the counts
-    lo, hi = result.get("fall_rate_ci95") or wilson_interval(round(result["fall_rate"] * result["episodes"]),
-                                                             result["episodes"])
-    lines.append(f"fall rate {result['fall_rate']:.3g} (95% interval {lo:.3g}-{hi:.3g}); "
-                 f"falls per minute: {result['falls_per_min']:.3g}" + ("; " + "; ".join(falls) if falls else ""))
-    causes = result.get("fall_causes")  # absent in results.json files written before it was reported
-    if causes and any(causes.values()):
-        lines.append(f"falls by what pushed in the {FALL_WINDOW_S:g} s before (spring >= {SPRING_CAUSE_N:g} N): "
-                     + ", ".join(f"{c} {k}" for c, k in causes.items()))
-    pelvis = result.get("falls_pelvis")  # absent in results.json files written before it was reported
-    if pelvis and any(pelvis.values()):
-        lines.append(f"falls by the pelvis against the reference's height just before: sank below it "
-                     f"{pelvis['below_reference']}, stayed above it {pelvis['above_reference']}")
-    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:

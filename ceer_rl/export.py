@@ -5,8 +5,9 @@ inference (input normaliser, the f_q and f_p estimators, the teacher-layout norm
 MLP) as ONNX: inputs ``proprio`` (1, 151) and ``command_ee`` (1, 16), output ``actions`` (1, 29),
 the mean action. The file's metadata (``metadata_props``, JSON values) carries the deployment's
 contract: joint names in action order, the default pose, the action scale (target = default +
-scale * action, rad), the PD gains, the observation layout of ``proprio`` (terms, scales,
-histories, newest first), the command's columns and root horizon, and the control rate. It is
+scale * clip(action), rad), the PD gains and effort limits, the observation layout of ``proprio`` (terms, scales,
+histories, newest first), the command's columns and root horizon, and the control and physics rates
+(``ceer_rl.deploy.contract``; ``ceer-deploy sim2sim`` runs a file from them alone). It is
 checked on export: onnxruntime's output equals torch's to 1e-5 on random inputs.
 """
 
@@ -24,17 +25,31 @@ import torch
 from ceer_envs.atomic import replacing
 from ceer_envs.command import COLUMNS, ROOT_HORIZON_S
 from ceer_rl.config import make_env, runner_cfg
+from ceer_rl.deploy.contract import FORMAT, METADATA_KEYS
 from ceer_rl.eval import load_tracking_run
 from ceer_rl.rsl_adapter import make_runner
 from ceer_rl.student import EERootStudent, StudentPolicy
 from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES
 
-METADATA_KEYS = ("ceer_format", "joint_names", "default_joint_pos_rad", "action_scale_rad", "kp_nm_rad", "kd_nms_rad",
-                 "effort_limit_nm", "observation_layout", "command_columns", "command_root_horizon_s", "policy_hz",
-                 "physics_hz", "inputs", "outputs")
-"""Every key an exported file carries (a deployment refuses a file that lacks one)."""
-FORMAT = "ceer-student-onnx/1"
 TOLERANCE = 1e-5
+
+
+def deployment_metadata(env) -> dict:
+    """The deployment contract (``METADATA_KEYS``) of a student acting in ``env`` (a
+    ``CEER/G1EERoot-v0`` env): what ``ceer-export onnx`` writes into the file's metadata."""
+    layout = env.observation_layout()
+    return {
+        "ceer_format": FORMAT, "joint_names": list(JOINT_NAMES),
+        "default_joint_pos_rad": env.default_joint_pos.tolist(), "action_scale_rad": env.action_scale.tolist(),
+        "action_clip": float(env.cfg.action.clip),
+        "kp_nm_rad": [JOINT_DRIVES[j].kp for j in JOINT_NAMES], "kd_nms_rad": [JOINT_DRIVES[j].kd for j in JOINT_NAMES],
+        "effort_limit_nm": [JOINT_DRIVES[j].effort_limit_nm for j in JOINT_NAMES],
+        "observation_layout": {"proprio": layout["proprio"]}, "command_columns": list(COLUMNS),
+        "command_root_horizon_s": ROOT_HORIZON_S, "policy_hz": round(1.0 / env.step_dt),
+        "physics_hz": round(env.decimation / env.step_dt),
+        "inputs": {"proprio": [1, layout["proprio"][-1]["stop"]], "command_ee": [1, len(COLUMNS)]},
+        "outputs": {"actions": [1, len(JOINT_NAMES)]},
+    }
 
 
 def student_policy(policy: Path) -> tuple[StudentPolicy, dict]:
@@ -47,19 +62,7 @@ def student_policy(policy: Path) -> tuple[StudentPolicy, dict]:
     if not isinstance(actor, EERootStudent):
         raise ValueError(f"{ckpt}: its actor is a {type(actor).__name__}, not the EE-root student "
                          "(ceer-export onnx exports students)")
-    layout = env.observation_layout()
-    meta = {
-        "ceer_format": FORMAT, "joint_names": list(JOINT_NAMES),
-        "default_joint_pos_rad": env.default_joint_pos.tolist(), "action_scale_rad": env.action_scale.tolist(),
-        "kp_nm_rad": [JOINT_DRIVES[j].kp for j in JOINT_NAMES], "kd_nms_rad": [JOINT_DRIVES[j].kd for j in JOINT_NAMES],
-        "effort_limit_nm": [JOINT_DRIVES[j].effort_limit_nm for j in JOINT_NAMES],
-        "observation_layout": {"proprio": layout["proprio"]}, "command_columns": list(COLUMNS),
-        "command_root_horizon_s": ROOT_HORIZON_S, "policy_hz": round(1.0 / env.step_dt),
-        "physics_hz": round(env.decimation / env.step_dt),
-        "inputs": {"proprio": [1, layout["proprio"][-1]["stop"]], "command_ee": [1, len(COLUMNS)]},
-        "outputs": {"actions": [1, len(JOINT_NAMES)]},
-    }
-    return StudentPolicy(actor), meta
+    return StudentPolicy(actor), deployment_metadata(env)
 
 
 def export_onnx(policy: Path, out: Path) -> dict:
@@ -93,18 +96,6 @@ def export_onnx(policy: Path, out: Path) -> dict:
         out.unlink()
         raise ValueError(f"{out}: onnxruntime differs from torch by {worst:.2e} (> {TOLERANCE:g}); not written")
     return {"metadata": meta, "max_abs_diff": worst}
-
-
-def read_metadata(path: Path) -> dict:
-    """The deployment metadata of an exported file; a missing key is an error naming it."""
-    import onnx
-
-    model = onnx.load(str(path), load_external_data=False)
-    props = {p.key: p.value for p in model.metadata_props}
-    missing = [k for k in METADATA_KEYS if k not in props]
-    if missing:
-        raise ValueError(f"{path}: no CEER metadata key(s) {missing} (a file written by `ceer-export onnx` is needed)")
-    return {k: json.loads(props[k]) for k in METADATA_KEYS}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -177,3 +177,35 @@ def pool_results(results: list[dict]) -> dict:
         "ee_jerk_rms": rms("ee_jerk_rms"), "joint_rmse_rad": rms("joint_rmse_rad"),
         "ee_lost_rate": float(sum(r["ee_lost_rate"] * r["episodes"] for r in results) / episodes), **root,
     }
+
+
+def markdown_table(result: dict) -> str:
+    cols = ("episodes", "ee_pos_rmse_m", "ee_pos_std_m", "ee_rot_err_rad", "ee_rot_std_rad", "ee_jerk_rms",
+            "joint_rmse_rad", "root_disp_err_m", "root_yaw_err_rad", "fall_rate", "ee_lost_rate")
+    lines = ["| clip | " + " | ".join(cols) + " |", "|---|" + "---:|" * len(cols)]
+
+    def row(name, r):
+        # results.json files written before root tracking was reported lack its columns
+        cells = [f"{r[c]:.4g}" if isinstance(r.get(c), float) else str(r.get(c, "-")) for c in cols]
+        return f"| {name} | " + " | ".join(cells) + " |"
+
+    lines += [row(name, r) for name, r in result["per_clip"].items()]
+    lines.append(row("**all**", result))
+    lines.append("")
+    lines.append("episode ends: " + ", ".join(f"{k} {v}" for k, v in result["ends"].items()))
+    falls = [f"{name} at {', '.join(f'{t:g}' for t in r['fall_times_s'])} s"
+             for name, r in result["per_clip"].items() if r["fall_times_s"]]
+    # results.json files written before the interval was reported: work it out from the counts
+    lo, hi = result.get("fall_rate_ci95") or wilson_interval(round(result["fall_rate"] * result["episodes"]),
+                                                             result["episodes"])
+    lines.append(f"fall rate {result['fall_rate']:.3g} (95% interval {lo:.3g}-{hi:.3g}); "
+                 f"falls per minute: {result['falls_per_min']:.3g}" + ("; " + "; ".join(falls) if falls else ""))
+    causes = result.get("fall_causes")  # absent in results.json files written before it was reported
+    if causes and any(causes.values()):
+        lines.append(f"falls by what pushed in the {FALL_WINDOW_S:g} s before (spring >= {SPRING_CAUSE_N:g} N): "
+                     + ", ".join(f"{c} {k}" for c, k in causes.items()))
+    pelvis = result.get("falls_pelvis")  # absent in results.json files written before it was reported
+    if pelvis and any(pelvis.values()):
+        lines.append(f"falls by the pelvis against the reference's height just before: sank below it "
+                     f"{pelvis['below_reference']}, stayed above it {pelvis['above_reference']}")
+    return "\n".join(lines)

@@ -161,6 +161,18 @@ def resample_commands(t: np.ndarray, commands: np.ndarray, fps: float = 50.0) ->
     return np.stack([np.interp(times, t, commands[:, c]) for c in range(COMMAND_DIM)], axis=1)
 
 
+COMMAND_START_S = 0.5
+"""A command file's episode starts standing; the reference pelvis height eases from the standing
+height to the commands' ``root_z`` over this long (s)."""
+
+
+def standing_start_height_m(root_z_m: np.ndarray, stand_z_m: float, fps: float) -> np.ndarray:
+    """The pelvis height a command file's episode is judged against, frame by frame: the rows'
+    ``root_z`` (T,), eased from ``stand_z_m`` at the start over ``COMMAND_START_S`` (linearly)."""
+    ease = np.maximum(0.0, 1.0 - np.arange(len(root_z_m)) / fps / COMMAND_START_S)
+    return root_z_m + (stand_z_m - root_z_m[0]) * ease
+
+
 def hand_targets_w(command: np.ndarray, pelvis_pos_w: np.ndarray, heading_yaw: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray]:
     """The world poses the commands (N, 16) ask of the hands of robots whose pelvis is at
@@ -224,6 +236,9 @@ def read_command_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
                                        f"got {row[i]!r}") from None
             if not np.isfinite(values[r - 2, c]):
                 raise CommandFileError(f"{path}: row {r}, column '{header[i]}': expected a finite number")
-    if len(values) and np.any(np.diff(values[:, 0]) <= 0):
-        raise CommandFileError(f"{path}: column 't': expected strictly increasing times")
+    back = np.flatnonzero(np.diff(values[:, 0]) <= 0)
+    if len(back):
+        r = int(back[0]) + 3  # the file's row (the header is row 1) of the first time not after the one before
+        raise CommandFileError(f"{path}: row {r}, column 't': {values[r - 2, 0]:g} is not after the previous row's "
+                               f"{values[r - 3, 0]:g}; expected strictly increasing times")
     return values[:, 0], values[:, 1:]

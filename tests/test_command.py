@@ -101,8 +101,11 @@ def test_command_csv_round_trip(tmp_path):
 @pytest.mark.parametrize("text, message", [
     ("t,root_x\n0,1\n", "header lacks columns"),
     ("t," + ",".join(COLUMNS) + "\n0," + ",".join(["1"] * 15) + ",x\n", "row 2, column 'right_rz': expected a number"),
-    ("t," + ",".join(COLUMNS) + "\n0," + ",".join(["1"] * 16) + "\n0," + ",".join(["1"] * 16) + "\n",
-     "strictly increasing"),
+    ("t," + ",".join(COLUMNS) + "\n0," + ",".join(["1"] * 16) + "\n0.02," + ",".join(["1"] * 16) + "\n0.01,"
+     + ",".join(["1"] * 16) + "\n", r"row 4, column 't': 0.01 is not after the previous row's 0.02"),
+    ("t," + ",".join(COLUMNS) + "\n0," + ",".join(["1"] * 7) + ",nan," + ",".join(["1"] * 8) + "\n",
+     "row 2, column 'left_rx': expected a finite number"),
+    ("t,root_x,root_y,root_z,root_yaw\n0,1,1,1,1\n", r"header lacks columns \['left_x'"),
     ("", "empty file"),
 ])
 def test_bad_command_files(tmp_path, text, message):

@@ -37,10 +37,15 @@ PUSH_EVENT = "push"
 
 def push_root(env: CeerVectorEnv, ids: np.ndarray, max_speed_xy: float = 0.5, max_speed_z: float = 0.0) -> None:
     """Kick the pelvis: add a random velocity (world frame, m/s) to its free joint."""
-    n = len(ids)
-    kick = np.zeros((n, 3))
-    kick[:, :2] = env.rng.uniform(-max_speed_xy, max_speed_xy, (n, 2))
-    kick[:, 2] = env.rng.uniform(-max_speed_z, max_speed_z, n)
+    kick = draw_kick(env.rng, len(ids), max_speed_xy, max_speed_z)
     env.sim.qvel[ids, 0:3] += kick
     env.sim.refresh(ids)
     env.push_vel_w[ids] = kick
+
+
+def draw_kick(rng: np.random.Generator, n: int, max_speed_xy: float, max_speed_z: float = 0.0) -> np.ndarray:
+    """``n`` pelvis kicks (world frame, m/s): x and y uniform in +-max_speed_xy, z in +-max_speed_z."""
+    kick = np.zeros((n, 3))
+    kick[:, :2] = rng.uniform(-max_speed_xy, max_speed_xy, (n, 2))
+    kick[:, 2] = rng.uniform(-max_speed_z, max_speed_z, n)
+    return kick

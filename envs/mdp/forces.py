@@ -102,18 +102,16 @@ def smooth_ramp(t_on: np.ndarray, t_left: np.ndarray, ramp_s: float) -> np.ndarr
     return 0.5 - 0.5 * np.cos(np.pi * np.minimum(up, down))
 
 
-class SpringForces(Component):
-    """External spring forces and impedance targets of every world. Arrays (N, 3 points, ...)."""
+class SpringField:
+    """The springs' schedule and forces of N worlds' push points, from the points' world positions
+    alone (no simulation): each episode's mode, stiffness and cap, the on/off phases, the drifting
+    anchors and the ramped, capped forces. Arrays (N, P points, ...). ``SpringForces`` applies it
+    to the vector env; a deployment loop (``ceer_rl.deploy``) to its own simulation."""
 
-    def __init__(self, env: CeerVectorEnv, cfg: ForceCfg | None = None) -> None:
+    def __init__(self, cfg: ForceCfg | None, num_worlds: int, num_points: int = len(POINT_NAMES)) -> None:
         self.cfg = cfg or ForceCfg()
         self.enabled = self.cfg.enabled
-        m = env.model
-        self.site_ids = np.array([m.site(s).id for s in POINT_SITES])
-        self.body_ids = m.site_bodyid[self.site_ids]
-        self.site_local = m.site_pos[self.site_ids].copy()
-        self.kp = np.array(self.cfg.impedance_kp_n_m)
-        n, p = env.num_envs, len(POINT_SITES)
+        n, p = num_worlds, num_points
         self.active = np.zeros((n, p), dtype=bool)
         """The point takes part in this episode's mode."""
         self.on = np.zeros((n, p), dtype=bool)
@@ -129,19 +127,10 @@ class SpringForces(Component):
         self.spring_w = np.zeros((n, p, 3))
         """Unramped, uncapped spring force k (anchor - point) (world frame, N)."""
         self._prev_force_w = np.zeros((n, p, 3))
-        self.x_ref_w = np.zeros((n, p, 3))
-        self.v_ref_w = np.zeros((n, p, 3))
-        self.x_imp_w = np.zeros((n, p, 3))
-        self.v_imp_w = np.zeros((n, p, 3))
-        self.probe_force_w: np.ndarray | None = None
-        """(N, 3 points, 3) world-frame forces (N) applied instead of the springs while set: a
-        probe of the policy with a known push (``ceer-eval pull``); None: the springs."""
 
-    def point_pos_w(self, env: CeerVectorEnv) -> np.ndarray:
-        return env.sim.site_xpos[:, self.site_ids]
-
-    def reset(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
-        n, rng, c = len(ids), env.rng, self.cfg
+    def start_episodes(self, ids: np.ndarray, rng: np.random.Generator, point_pos_w: np.ndarray) -> None:
+        """Draw a new episode's springs for worlds ``ids``; ``point_pos_w``: every world's points (N, P, 3)."""
+        n, c = len(ids), self.cfg
         mode = rng.choice(len(MODES), size=n, p=c.mode_probs)
         act = np.zeros((n, 3), dtype=bool)
         act[:, 0] = np.isin(mode, (1, 3))
@@ -159,12 +148,12 @@ class SpringForces(Component):
         self.force_w[ids] = 0.0
         self.spring_w[ids] = 0.0
         self._prev_force_w[ids] = 0.0
-        self.anchor_w[ids] = self.point_pos_w(env)[ids]
-        self._update_impedance(env)
+        self.anchor_w[ids] = point_pos_w[ids]
 
-    def pre_physics(self, env: CeerVectorEnv) -> None:
-        """Advance the on/off schedule and the anchors; apply the forces as xfrc_applied."""
-        c, dt = self.cfg, env.step_dt
+    def advance(self, rng: np.random.Generator, point_pos_w: np.ndarray, dt: float) -> np.ndarray:
+        """Advance the on/off schedule and the anchors by ``dt`` (s) and return the forces at the
+        points ``point_pos_w`` (N, P, 3) (also in ``force_w``)."""
+        c = self.cfg
         self.phase_t += dt
         switch = self.phase_t >= self.phase_len
         if switch.any():
@@ -174,19 +163,66 @@ class SpringForces(Component):
             self.phase_t[w, p] = 0.0
             lo = np.where(turning_on, c.on_s[0], c.off_s[0])
             hi = np.where(turning_on, c.on_s[1], c.off_s[1])
-            self.phase_len[w, p] = env.rng.uniform(lo, hi)
+            self.phase_len[w, p] = rng.uniform(lo, hi)
             # a new on-phase: the anchor starts at the point and drifts in a random direction
             on_w, on_p = w[turning_on], p[turning_on]
-            self.anchor_w[on_w, on_p] = self.point_pos_w(env)[on_w, on_p]
-            direction = math_np.normalize(env.rng.normal(size=(len(on_w), 3)))
-            self.drift_w[on_w, on_p] = direction * env.rng.uniform(*c.drift_speed_m_s, (len(on_w), 1))
+            self.anchor_w[on_w, on_p] = point_pos_w[on_w, on_p]
+            direction = math_np.normalize(rng.normal(size=(len(on_w), 3)))
+            self.drift_w[on_w, on_p] = direction * rng.uniform(*c.drift_speed_m_s, (len(on_w), 1))
         live = self.active & self.on
         self.anchor_w += np.where(live[..., None], self.drift_w * dt, 0.0)
-        point = self.point_pos_w(env)
-        self.spring_w = self.k[..., None] * (self.anchor_w - point) * live[..., None]
+        self.spring_w = self.k[..., None] * (self.anchor_w - point_pos_w) * live[..., None]
         ramp = smooth_ramp(self.phase_t, self.phase_len - self.phase_t, c.ramp_s) * live
         self._prev_force_w[:] = self.force_w
-        self.force_w = spring_force(self.anchor_w, point, self.k, self.cap) * ramp[..., None]
+        self.force_w = spring_force(self.anchor_w, point_pos_w, self.k, self.cap) * ramp[..., None]
+        return self.force_w
+
+    def impedance(self, x_ref_w: np.ndarray, v_ref_w: np.ndarray, kp: np.ndarray, dt: float
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """The points' impedance targets (x_imp, xdot_imp), world frame, of references (N, P, 3)
+        under the current forces: eq. 3 with stiffness ``kp`` (P,); ``dt``: the forces' update step (s)."""
+        x_imp = impedance_target(x_ref_w, self.force_w, kp)
+        return x_imp, v_ref_w + (self.force_w - self._prev_force_w) / (kp[:, None] * dt)
+
+
+def site_reference_w(body_pos_w: np.ndarray, body_quat_w: np.ndarray, body_lin_vel_w: np.ndarray,
+                     body_ang_vel_w: np.ndarray, site_local: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World position and velocity of sites fixed at ``site_local`` (P, 3) in bodies with the
+    given poses and velocities ((N, P, 3), (N, P, 4), (N, P, 3), (N, P, 3))."""
+    offset = math_np.quat_rotate(body_quat_w, np.broadcast_to(site_local, body_quat_w.shape[:-1] + (3,)))
+    return body_pos_w + offset, body_lin_vel_w + math_np.cross(body_ang_vel_w, offset)
+
+
+class SpringForces(SpringField, Component):
+    """External spring forces and impedance targets of every world. Arrays (N, 3 points, ...)."""
+
+    def __init__(self, env: CeerVectorEnv, cfg: ForceCfg | None = None) -> None:
+        super().__init__(cfg, env.num_envs, len(POINT_SITES))
+        m = env.model
+        self.site_ids = np.array([m.site(s).id for s in POINT_SITES])
+        self.body_ids = m.site_bodyid[self.site_ids]
+        self.site_local = m.site_pos[self.site_ids].copy()
+        self.kp = np.array(self.cfg.impedance_kp_n_m)
+        n, p = env.num_envs, len(POINT_SITES)
+        self.x_ref_w = np.zeros((n, p, 3))
+        self.v_ref_w = np.zeros((n, p, 3))
+        self.x_imp_w = np.zeros((n, p, 3))
+        self.v_imp_w = np.zeros((n, p, 3))
+        self.probe_force_w: np.ndarray | None = None
+        """(N, 3 points, 3) world-frame forces (N) applied instead of the springs while set: a
+        probe of the policy with a known push (``ceer-eval pull``); None: the springs."""
+
+    def point_pos_w(self, env: CeerVectorEnv) -> np.ndarray:
+        return env.sim.site_xpos[:, self.site_ids]
+
+    def reset(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
+        self.start_episodes(ids, env.rng, self.point_pos_w(env))
+        self._update_impedance(env)
+
+    def pre_physics(self, env: CeerVectorEnv) -> None:
+        """Advance the on/off schedule and the anchors; apply the forces as xfrc_applied."""
+        point = self.point_pos_w(env)
+        self.advance(env.rng, point, env.step_dt)
         if self.probe_force_w is not None:
             self.force_w = np.array(self.probe_force_w, dtype=float).reshape(self.force_w.shape)
         self._apply(env, point)
@@ -194,11 +230,9 @@ class SpringForces(Component):
     def _apply(self, env: CeerVectorEnv, point: np.ndarray) -> None:
         xfrc = env.sim.xfrc_applied
         xfrc[:, self.body_ids] = 0.0
-        com = env.sim.xipos[:, self.body_ids]
-        torque = math_np.cross(point - com, self.force_w)
+        wrench = point_wrenches(point, env.sim.xipos[:, self.body_ids], self.force_w)
         for k, b in enumerate(self.body_ids):  # bodies may repeat: accumulate
-            xfrc[:, b, 0:3] += self.force_w[:, k]
-            xfrc[:, b, 3:6] += torque[:, k]
+            xfrc[:, b] += wrench[:, k]
 
     def post_physics(self, env: CeerVectorEnv) -> None:
         self._update_impedance(env)
@@ -210,13 +244,16 @@ class SpringForces(Component):
             self.v_ref_w[:] = 0.0
         else:
             b = self.body_ids - 1  # motion arrays exclude the world body
-            q = motion.body_quat_target_w[:, b]
-            offset = math_np.quat_rotate(q, np.broadcast_to(self.site_local, q.shape[:-1] + (3,)))
-            self.x_ref_w = motion.body_pos_target_w[:, b] + offset
-            omega = motion.body_ang_vel_target_w[:, b]
-            self.v_ref_w = motion.body_lin_vel_target_w[:, b] + math_np.cross(omega, offset)
-        self.x_imp_w = impedance_target(self.x_ref_w, self.force_w, self.kp)
-        self.v_imp_w = self.v_ref_w + (self.force_w - self._prev_force_w) / (self.kp[:, None] * env.step_dt)
+            self.x_ref_w, self.v_ref_w = site_reference_w(
+                motion.body_pos_target_w[:, b], motion.body_quat_target_w[:, b], motion.body_lin_vel_target_w[:, b],
+                motion.body_ang_vel_target_w[:, b], self.site_local)
+        self.x_imp_w, self.v_imp_w = self.impedance(self.x_ref_w, self.v_ref_w, self.kp, env.step_dt)
+
+
+def point_wrenches(point_w: np.ndarray, com_w: np.ndarray, force_w: np.ndarray) -> np.ndarray:
+    """The wrench (force, torque about the body's centre of mass ``com_w``; N, N m) of each force
+    (..., 3) at its point (..., 3): rows (..., 6) in ``xfrc_applied``'s layout."""
+    return np.concatenate((force_w, math_np.cross(point_w - com_w, force_w)), axis=-1)
 
 
 def make_spring_forces(cfg: ForceCfg | None = None):

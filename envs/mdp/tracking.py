@@ -287,17 +287,27 @@ def external_force_n(env: CeerVectorEnv) -> np.ndarray:
 
 
 # --------------------------------------------------------------------- terminations
+def pelvis_height_deviates(pelvis_z_m: np.ndarray, ref_pelvis_z_m: np.ndarray, max_m: float) -> np.ndarray:
+    """|pelvis height - the reference's| exceeds ``max_m``: one of the two falls. Shapes (N,) -> (N,)"""
+    return np.abs(pelvis_z_m - ref_pelvis_z_m) > max_m
+
+
+def pelvis_tilt_deviates(pelvis_quat_w: np.ndarray, ref_pelvis_quat_w: np.ndarray, max_gz: float) -> np.ndarray:
+    """|g_z(pelvis) - g_z(reference pelvis)| of the pelvis-frame gravity exceeds ``max_gz``: the
+    other fall. Shapes (N, 4) -> (N,)"""
+    g_robot = math_np.projected_gravity(pelvis_quat_w)[:, 2]
+    g_ref = math_np.projected_gravity(ref_pelvis_quat_w)[:, 2]
+    return np.abs(g_robot - g_ref) > max_gz
+
+
 def anchor_height_deviation(env: CeerVectorEnv, max_m: float = 0.25) -> np.ndarray:
-    m = env.components["motion"]
-    return np.abs(state.root_pos_w(env)[:, 2] - m.body_pos_target_w[:, 0, 2]) > max_m
+    return pelvis_height_deviates(state.root_pos_w(env)[:, 2], env.components["motion"].body_pos_target_w[:, 0, 2],
+                                  max_m)
 
 
 def anchor_orientation_deviation(env: CeerVectorEnv, max_gz: float = 0.8) -> np.ndarray:
     """|g_z(robot) - g_z(reference)| of the pelvis-frame gravity exceeds max_gz."""
-    m = env.components["motion"]
-    g_robot = math_np.projected_gravity(state.root_quat_w(env))[:, 2]
-    g_ref = math_np.projected_gravity(m.body_quat_target_w[:, 0])[:, 2]
-    return np.abs(g_robot - g_ref) > max_gz
+    return pelvis_tilt_deviates(state.root_quat_w(env), env.components["motion"].body_quat_target_w[:, 0], max_gz)
 
 
 def foot_height_deviation(env: CeerVectorEnv, max_m: float = 0.25) -> np.ndarray:
