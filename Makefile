@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.ceer-installed
 TORCH_PIN := torch==2.13.0
 
-.PHONY: install assets test test-slow train train-teacher bench lint clean
+.PHONY: install system-deps assets test test-slow train train-teacher bench lint clean
 
 install: $(STAMP)
 
@@ -15,6 +15,17 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q --disable-pip-version-check -e '.[dev,render,export]'
 	touch $(STAMP)
 
+# headless rendering (MP4s of `ceer-eval tracking --video`, `ceer-motions play --mp4`) and ffprobe:
+# Debian's libosmesa6 and ffmpeg, installed when missing (as root; otherwise a note, and the
+# rendering tests skip)
+system-deps:
+	@missing=""; ldconfig -p | grep -q libOSMesa || missing="$$missing libosmesa6"; \
+	command -v ffprobe >/dev/null || missing="$$missing ffmpeg"; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq $$missing >/dev/null; \
+	  else echo "note: missing Debian packages:$$missing (not root: install them to render videos)" >&2; fi; \
+	fi
+
 # the G1 model and the motion library (pinned G1 clips, retargeted human clips, the
 # procedural folders of motion_data/generated.yaml), cached in $$CEER_CACHE_DIR (default ~/.cache/ceer)
 assets: install
@@ -22,10 +33,10 @@ assets: install
 	$(VENV)/bin/ceer-motions fetch
 	$(VENV)/bin/ceer-motions generate-all
 
-test: assets
+test: assets system-deps
 	$(PY) -m pytest -q
 
-test-slow: assets
+test-slow: assets system-deps
 	$(PY) -m pytest -q -m slow
 
 # the main job: the EE-root student's two stages from the shipped teacher (resumable: run it again)

@@ -5,6 +5,7 @@
   ceer-eval tracking --policy PATH --split held_out ...   (the manifest's floor clips of a split)
   ceer-eval tracking --policy STUDENT --commands FILE.csv... [--pushes off|kicks] ...
                                                           (command files played to a student)
+  ceer-eval tracking ... [--video DIR [--video-episodes N]] [--plots DIR]   (MP4s and PNGs of the episodes)
   ceer-eval table1 --runs RUN... [--split held_out | --motions PATH...] [--episodes N] [--out DIR]
                                                           (Table I: each run with and without pushes)
   ceer-eval estimators --policy STUDENT [--split held_out | --motions PATH...] [--pushes P] [--out DIR]
@@ -33,6 +34,9 @@ reference's height or stayed above a reference that went down.
 ``--commands``: EE-root command files (``ceer_envs.command``; ``ceer-motions commands CLIP`` writes
 one) played to a student, each from a standing start; its hands are judged against the file's
 targets, its root against the file's root part, and a fall against the file's pelvis height.
+``--video DIR``: an MP4 of each episode (or of the first ``--video-episodes``), rendered offscreen
+with the commanded hand targets, the impedance targets and the spring forces drawn, beside its
+trajectory file; ``--plots DIR``: a PNG of each episode (``ceer_rl.media``).
 Prints a markdown table; writes ``DIR/results.json`` atomically.
 """
 
@@ -42,12 +46,12 @@ import argparse
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from omegaconf import DictConfig
 
-from ceer_envs import math_np
 from ceer_envs.atomic import write_json_atomic
 from ceer_envs.command import (
     COLUMNS,
@@ -59,7 +63,9 @@ from ceer_envs.command import (
 from ceer_envs.mdp.motion_reference import default_manifest
 from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
 from ceer_envs.tasks import track_eval as te
+from ceer_envs.tasks.track_eval import hand_rot_errors_rad
 from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of
+from ceer_rl.media import EpisodeMedia, write_plot, write_video
 from ceer_rl.metrics import EpisodeTrace, markdown_table, summarize
 from ceer_rl.rsl_adapter import latest_checkpoint, load_policy
 
@@ -134,22 +140,26 @@ def command_clips(paths: list[Path], out_dir: Path) -> dict[str, np.ndarray]:
     return rows_by_name
 
 
-def _commanded_hand_errors(r: te.TrackingReadout, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each hand's position and orientation error (N, 2) against the commands' (N, 16) targets."""
-    pos, quat = hand_targets_w(command, r.pelvis_pos_w, r.heading_yaw_rad)
-    rel = math_np.quat_mul(math_np.quat_conj(r.hand_quat_w), quat)
-    return np.linalg.norm(r.hand_pos_w - pos, axis=-1), np.linalg.norm(math_np.quat_to_rotvec(rel), axis=-1)
+@dataclass(frozen=True)
+class MediaRequest:
+    """Videos of the first ``video_episodes`` episodes into ``video_dir`` and a plot of every
+    episode into ``plots_dir`` (``ceer_rl.media``); None: not made."""
+
+    video_dir: Path | None = None
+    plots_dir: Path | None = None
+    video_episodes: int | None = None
+    """None: every episode."""
 
 
 def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: str = "default",
                       episodes: int = 20, seed: int = 0, num_envs: int = 16,
-                      commands: list[Path] | None = None) -> dict:
+                      commands: list[Path] | None = None, media: MediaRequest | None = None) -> dict:
     """Play ``motions`` (their reference's commands) or ``commands`` (command files, to a policy
     that reads only ``proprio`` and ``command_ee``) through the policy; see the module docstring."""
     if (motions is None) == (commands is None):
         raise ValueError("evaluate_tracking: give either motions or commands")
     if commands is None:
-        return _evaluate(policy, list(motions), pushes, episodes, seed, num_envs, None)
+        return _evaluate(policy, list(motions), pushes, episodes, seed, num_envs, None, media)
     ckpt, cfg = load_tracking_run(policy)
     reads = runner_cfg(cfg)["obs_groups"]["actor"]
     if not set(reads) <= {"proprio", "command_ee"}:
@@ -160,13 +170,13 @@ def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: s
                          f"{' or '.join(COMMAND_PUSHES)} (the spring forces' anchors are a clip's hands)")
     with tempfile.TemporaryDirectory(prefix="ceer-commands-") as tmp:
         rows = command_clips(list(commands), Path(tmp))
-        result = _evaluate(policy, sorted(Path(tmp).glob("*.npz")), pushes, episodes, seed, num_envs, rows)
+        result = _evaluate(policy, sorted(Path(tmp).glob("*.npz")), pushes, episodes, seed, num_envs, rows, media)
     result["motions"], result["commands"] = [], [str(c) for c in commands]
     return result
 
 
 def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, seed: int, num_envs: int,
-              command_rows: dict[str, np.ndarray] | None) -> dict:
+              command_rows: dict[str, np.ndarray] | None, media: MediaRequest | None = None) -> dict:
     ckpt, cfg = load_tracking_run(policy)
     n = max(1, min(num_envs, episodes))
     env = make_eval_env(cfg, motions, pushes, n, seed)
@@ -176,6 +186,7 @@ def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, see
     act = load_policy(ckpt, env, runner_cfg(cfg))
 
     traces = [EpisodeTrace(clip=names[i % len(names)], dt=env.step_dt) for i in range(episodes)]
+    recorded = [EpisodeMedia() for _ in range(episodes)] if media else None
     done_episodes = 0
     t0 = time.perf_counter()
     def file_commands(live: np.ndarray, command: np.ndarray, ahead: int) -> np.ndarray:
@@ -197,10 +208,13 @@ def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, see
         fell = te.is_fall(reason)
         r = te.readout(env)
         command = env.observations()["command_ee"]
-        pos_err, rot_err = r.hand_pos_err_m, r.hand_rot_err_rad
+        pos_err, rot_err, hand_target = r.hand_pos_err_m, r.hand_rot_err_rad, r.hand_target_w
         if command_rows is not None:  # judged against the file's next command, as the env's would be
             command = file_commands(live, command, 1)
-            pos_err, rot_err = _commanded_hand_errors(r, command)
+            hand_target, target_quat = hand_targets_w(command, r.pelvis_pos_w, r.heading_yaw_rad)
+            pos_err = np.linalg.norm(r.hand_pos_w - hand_target, axis=-1)
+            rot_err = hand_rot_errors_rad(r.hand_quat_w, target_quat)
+        hand_command = hand_targets_w(command, r.pelvis_pos_w, r.heading_yaw_rad)[0] if media else None
         pelvis_off_m = r.pelvis_height_m - r.ref_pelvis_height_m
         for w in range(n):
             e = live[w]
@@ -223,16 +237,36 @@ def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, see
             tr.root_pos_w.append(r.pelvis_pos_w[w])
             tr.root_quat_w.append(r.pelvis_quat_w[w])
             tr.root_command.append(command[w, ROOT_COMMAND].astype(float))
+            if recorded is not None:
+                recorded[e].append(r.qpos[w], hand_command[w], hand_target[w], r.push_point_pos_w[w],
+                                   r.spring_force_w[w])
         if (te.episode_ids(env) < 0).all() and done_episodes < episodes:
             break  # cannot happen: every live episode ends by its clip's end
     wall = time.perf_counter() - t0
+    made = write_media(traces, recorded, media) if media else None
     traces = [t for t in traces if t.ee_pos_err_m]
     result = summarize(traces)
     result["per_clip"] = {name: summarize([t for t in traces if t.clip == name])
                           for name in dict.fromkeys(t.clip for t in traces)}
     result.update({"policy": str(ckpt), "pushes": pushes, "seed": seed, "wall_s": round(wall, 1),
                    "motions": [str(m) for m in motions]})
+    if made is not None:
+        result["media"] = made
     return result
+
+
+def write_media(traces: list[EpisodeTrace], recorded: list[EpisodeMedia], media: MediaRequest) -> dict:
+    """The videos and plots ``media`` asks for (``ceer_rl.media``); returns their paths."""
+    made = {"videos": [], "plots": []}
+    for i, (trace, rec) in enumerate(zip(traces, recorded, strict=True)):
+        if not trace.ee_pos_err_m:
+            continue
+        if media.plots_dir is not None:
+            made["plots"].append(str(write_plot(trace, rec, media.plots_dir, i)))
+        if media.video_dir is not None and (media.video_episodes is None or i < media.video_episodes):
+            made["videos"].append(str(write_video(trace, rec, media.video_dir, i)))
+            print(f"wrote {made['videos'][-1]}", file=sys.stderr, flush=True)
+    return made
 
 
 def split_clips(split: str) -> list[Path]:
@@ -262,6 +296,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--num-envs", type=int, default=16, help="worlds simulated at once")
     p.add_argument("--out", type=Path, default=Path("eval_out"))
+    p.add_argument("--video", type=Path, default=None, metavar="DIR",
+                   help="render MP4s of the episodes here (offscreen; markers: commanded hand targets blue, "
+                        "impedance targets green, spring forces red)")
+    p.add_argument("--video-episodes", type=int, default=None, metavar="N",
+                   help="with --video: only the first N episodes (default: every one)")
+    p.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write a PNG of every episode here")
     t1 = sub.add_parser("table1", help="the paper's Table I for runs (ablations), with and without pushes")
     t1.add_argument("--runs", type=Path, nargs="+", required=True, help="run folders or checkpoint folders")
     t1_clips = t1.add_mutually_exclusive_group()
@@ -317,8 +357,11 @@ def main(argv: list[str] | None = None) -> int:
                                       args.num_envs), format_table1, args.out / "table1.json")
     def compute():
         motions = None if args.commands else (args.motions or split_clips(args.split))
+        media = None
+        if args.video or args.plots:
+            media = MediaRequest(args.video, args.plots, args.video_episodes)
         return evaluate_tracking(args.policy, motions, args.pushes, args.episodes, args.seed, args.num_envs,
-                                 commands=args.commands)
+                                 commands=args.commands, media=media)
 
     return _report(compute,
                    markdown_table, args.out / "results.json")

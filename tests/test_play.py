@@ -1,4 +1,4 @@
-"""ceer-motions play renders a clip offscreen to MP4 (OSMesa; .ci/run installs libosmesa6)."""
+"""ceer-motions play renders a clip offscreen to MP4 (OSMesa; make test installs libosmesa6)."""
 
 import ctypes.util
 import os
@@ -19,7 +19,7 @@ def test_frames_to_show():
     assert frames_to_show(clip, 25.0).tolist() == list(range(0, 51, 2))
 
 
-@pytest.mark.skipif(ctypes.util.find_library("OSMesa") is None, reason="needs libosmesa6 (installed by .ci/run)")
+@pytest.mark.skipif(ctypes.util.find_library("OSMesa") is None, reason="needs libosmesa6 (installed by make test)")
 def test_play_to_mp4(tmp_path):
     kin = G1Kinematics.shared()
     q = np.tile(kin.model.key("stand").qpos, (6, 1))

@@ -34,14 +34,20 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ceer_envs import math_np
 from ceer_envs.atomic import write_json_atomic
 from ceer_envs.command import COLUMNS
 from ceer_envs.mdp.events import draw_kick
 from ceer_envs.mdp.forces import POINT_SITES, ForceCfg, SpringField, point_wrenches
 from ceer_envs.mdp.tracking import pelvis_height_deviates, pelvis_tilt_deviates
 from ceer_envs.tasks.track_cfg import FALL_TERMS, TrackTerminationsCfg
-from ceer_envs.tasks.track_eval import EVAL_FORCE_MODE_PROBS, EVAL_PUSHES, HAND_BODIES, PUSH_MODES, UNSTABLE
+from ceer_envs.tasks.track_eval import (
+    EVAL_FORCE_MODE_PROBS,
+    EVAL_PUSHES,
+    HAND_BODIES,
+    PUSH_MODES,
+    UNSTABLE,
+    hand_rot_errors_rad,
+)
 from ceer_rl.deploy.commands import ClipCommands, FileCommands, Reference
 from ceer_rl.deploy.contract import StudentContract
 from ceer_rl.deploy.robot import DEFAULT_NOISE, NO_NOISE, PHYSICS_HZ, G1Plant, ProprioObserver, SensorNoise
@@ -177,13 +183,12 @@ class Sim2Sim:
         d = self.plant.data
         hands = d.site_xpos[self.point_sites[:2]]
         hand_quat = d.xquat[self.hand_bodies]
-        rel = math_np.quat_mul(math_np.quat_conj(hand_quat), ref.hand_quat_w)
         if kicked:
             trace.kick_frames.append(len(trace.ee_pos_err_m))
         trace.force_xy_n.append(np.linalg.norm(force_w[:, :2], axis=-1))
         trace.ee_pos_w.append(hands.copy())
         trace.ee_pos_err_m.append(np.linalg.norm(hands - hand_target_w, axis=-1))
-        trace.ee_rot_err_rad.append(np.linalg.norm(math_np.quat_to_rotvec(rel), axis=-1))
+        trace.ee_rot_err_rad.append(hand_rot_errors_rad(hand_quat, ref.hand_quat_w))
         trace.joint_err_rad.append(d.qpos[self.plant.joint_qpos_adr] - ref.joint_pos_rad)
         trace.pelvis_height_off_m.append(float(d.qpos[2] - ref.pelvis_height_m))
         trace.root_pos_w.append(d.qpos[0:3].copy())

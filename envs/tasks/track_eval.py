@@ -94,6 +94,10 @@ class TrackingReadout:
     """The reference's joint positions. Shape: (N, 29)"""
     kicked: np.ndarray
     """The pelvis was kicked at this step. Shape: (N,)"""
+    push_point_pos_w: np.ndarray
+    """The push points (POINT_NAMES: left hand, right hand, torso), world frame (m). Shape: (N, 3, 3)"""
+    qpos: np.ndarray
+    """The robot's generalised coordinates (free-joint pelvis, then the joints). Shape: (N, 36)"""
 
     @property
     def hand_pos_err_m(self) -> np.ndarray:
@@ -103,8 +107,13 @@ class TrackingReadout:
     @property
     def hand_rot_err_rad(self) -> np.ndarray:
         """Geodesic angle between each hand's orientation and the reference's. Shape: (N, 2)"""
-        rel = math_np.quat_mul(math_np.quat_conj(self.hand_quat_w), self.hand_ref_quat_w)
-        return np.linalg.norm(math_np.quat_to_rotvec(rel), axis=-1)
+        return hand_rot_errors_rad(self.hand_quat_w, self.hand_ref_quat_w)
+
+
+def hand_rot_errors_rad(hand_quat_w: np.ndarray, target_quat_w: np.ndarray) -> np.ndarray:
+    """Geodesic angle between orientations and their targets (..., 4) -> (...)."""
+    rel = math_np.quat_mul(math_np.quat_conj(hand_quat_w), target_quat_w)
+    return np.linalg.norm(math_np.quat_to_rotvec(rel), axis=-1)
 
 
 def readout(env: CeerVectorEnv) -> TrackingReadout:
@@ -128,6 +137,8 @@ def readout(env: CeerVectorEnv) -> TrackingReadout:
         joint_pos_rad=state.joint_pos(env).copy(),
         ref_joint_pos_rad=motion.frame.joint_pos.copy(),
         kicked=np.zeros(env.num_envs, dtype=bool) if kicked is None else kicked.copy(),
+        push_point_pos_w=forces.point_pos_w(env).copy(),
+        qpos=env.sim.qpos.copy(),
     )
 
 
