@@ -111,33 +111,59 @@ def make_eval_env(cfg: DictConfig, motions: list[Path], pushes: str, num_envs: i
 COMMAND_PUSHES = ("off", "kicks")
 """The pushes a command file plays with: the springs' anchors are a clip's hands, which a command
 file does not have."""
-def command_clips(paths: list[Path], out_dir: Path) -> dict[str, np.ndarray]:
-    """For each command file (``ceer_envs.command`` CSV): its commands at the policy rate, keyed by
-    the file's stem, and, written to ``out_dir``, a clip of the G1 standing in its default pose at
-    the commands' root height (eased from the standing height over ``ceer_envs.command.COMMAND_START_S``): where its
-    episodes start and the pelvis height a fall is judged against. The clip does not walk; the
-    commands do."""
-    from ceer_envs.motion import G1Kinematics, save_motion
+POLICY_HZ = 50.0
+
+
+def standing_clip(root_z_m: np.ndarray, name: str, fps: float = POLICY_HZ):
+    """A clip of the G1 standing in its default pose at the origin, its pelvis at the heights
+    ``root_z_m`` (one per frame): where a commanded episode starts, and the height a fall is
+    judged against. It does not walk; the commands do."""
+    from ceer_envs.motion import G1Kinematics
     from ceer_robots.g1 import G1Options, compile_g1
     from ceer_robots.g1.model import STAND_KEY
 
     stand = compile_g1(G1Options(visual=False)).key(STAND_KEY).qpos
-    fps = 1.0 / 0.02
+    k = len(root_z_m)
+    root = np.tile(stand[0:3], (k, 1))
+    root[:, 2] = root_z_m
+    return G1Kinematics.shared().clip_from_root_and_joints(fps, root, np.tile(stand[3:7], (k, 1)),
+                                                           np.tile(stand[7:], (k, 1)), name=name)
+
+
+def standing_height_m() -> float:
+    """The pelvis height of the G1's standing keyframe (m)."""
+    from ceer_robots.g1 import G1Options, compile_g1
+    from ceer_robots.g1.model import STAND_KEY
+
+    return float(compile_g1(G1Options(visual=False)).key(STAND_KEY).qpos[2])
+
+
+def command_clips(paths: list[Path], out_dir: Path) -> dict[str, np.ndarray]:
+    """For each command file (``ceer_envs.command`` CSV): its commands at the policy rate, keyed by
+    the file's stem, and, written to ``out_dir``, its :func:`standing_clip` at the commands' root
+    height (eased from the standing height over ``ceer_envs.command.COMMAND_START_S``)."""
+    from ceer_envs.motion import save_motion
+
+    stand_z = standing_height_m()
     rows_by_name: dict[str, np.ndarray] = {}
     for path in paths:
         t, commands = read_command_csv(path)
-        rows = resample_commands(t, commands, fps)
+        rows = resample_commands(t, commands, POLICY_HZ)
         if len(rows) < 2 or path.stem in rows_by_name:
             raise ValueError(f"--commands {path}: " + ("fewer than 2 rows 0.02 s apart" if len(rows) < 2
                                                        else f"another file is also named {path.stem}"))
-        k = len(rows)
-        root = np.tile(stand[0:3], (k, 1))
-        root[:, 2] = standing_start_height_m(rows[:, 2], float(stand[2]), fps)
-        clip = G1Kinematics.shared().clip_from_root_and_joints(fps, root, np.tile(stand[3:7], (k, 1)),
-                                                               np.tile(stand[7:], (k, 1)), name=path.stem)
+        clip = standing_clip(standing_start_height_m(rows[:, 2], stand_z, POLICY_HZ), path.stem)
         save_motion(clip, out_dir / f"{path.stem}.npz")
         rows_by_name[path.stem] = rows
     return rows_by_name
+
+
+def require_student(ckpt: Path, cfg: DictConfig, what: str) -> None:
+    """Refuse a policy whose actor reads more than ``proprio`` and ``command_ee`` for ``what``."""
+    reads = runner_cfg(cfg)["obs_groups"]["actor"]
+    if not set(reads) <= {"proprio", "command_ee"}:
+        raise ValueError(f"{what}: {ckpt} reads {reads}; commands drive a policy that reads only "
+                         "proprio and command_ee (a student)")
 
 
 @dataclass(frozen=True)
@@ -161,10 +187,7 @@ def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: s
     if commands is None:
         return _evaluate(policy, list(motions), pushes, episodes, seed, num_envs, None, media)
     ckpt, cfg = load_tracking_run(policy)
-    reads = runner_cfg(cfg)["obs_groups"]["actor"]
-    if not set(reads) <= {"proprio", "command_ee"}:
-        raise ValueError(f"--commands: {ckpt} reads {reads}; a command file drives a policy that reads only "
-                         "proprio and command_ee (a student)")
+    require_student(ckpt, cfg, "--commands")
     if pushes not in COMMAND_PUSHES:
         raise ValueError(f"--commands with --pushes {pushes}: a command file plays with "
                          f"{' or '.join(COMMAND_PUSHES)} (the spring forces' anchors are a clip's hands)")

@@ -108,7 +108,8 @@ def write_plot(trace: EpisodeTrace, media: EpisodeMedia, out_dir: Path, index: i
     for k, side in enumerate(("left", "right")):
         line, = ax[0, 1].plot(hands[:, k, 0], hands[:, k, 1], label=f"{side} hand")
         ax[0, 1].plot(targets[:, k, 0], targets[:, k, 1], "--", color=line.get_color(), label=f"{side} target")
-    ax[0, 1].set(title="hands, top view (solid: achieved)", xlabel="x (m)", ylabel="y (m)", aspect="equal", adjustable="datalim")
+    ax[0, 1].set(title="hands, top view (solid: achieved)", xlabel="x (m)", ylabel="y (m)", aspect="equal",
+                 adjustable="datalim")
     ax[0, 2].plot(pelvis[:, 0], pelvis[:, 1], label="pelvis")
     if len(t_root):
         path = commanded_root_path(trace)

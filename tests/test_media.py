@@ -60,8 +60,9 @@ def test_eval_writes_a_valid_mp4_and_a_plot_per_episode(tmp_path):
     clip = save_motion(kin.clip_from_root_and_joints(50.0, q[:, :3], q[:, 3:7], q[:, 7:], name="stand half"),
                        tmp_path / "stand half.npz")
     video, plots = tmp_path / "video", tmp_path / "plots"
-    proc = subprocess.run([sys.executable, "-m", "ceer_rl.eval", "tracking", "--policy", str(ROOT / "checkpoints/teacher"),
-                           "--motions", str(clip), "--episodes", "2", "--num-envs", "2", "--pushes", "default",
+    proc = subprocess.run([sys.executable, "-m", "ceer_rl.eval", "tracking",
+                           "--policy", str(ROOT / "checkpoints/teacher"), "--motions", str(clip), "--episodes", "2",
+                           "--num-envs", "2", "--pushes", "default",
                            "--video", str(video), "--video-episodes", "1", "--plots", str(plots),
                            "--out", str(tmp_path)], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]

@@ -1,0 +1,207 @@
+"""``ceer-play``: a policy running live in the MuJoCo viewer.
+
+  ceer-play --policy PATH (--motions CLIP | --commands FILE.csv | --keyboard)
+            [--pushes off|default|springs|kicks] [--seed S] [--record FILE.csv]
+            [--headless --steps N] [--keys "STEP:KEY,..."]
+
+``--motions``: a teacher or a student tracks the clip (its reference's commands), again from the
+start whenever it ends or the robot falls. ``--commands``: a command file drives a student, from a
+standing start. ``--keyboard``: the keys drive a student (``ceer_rl.teleop``: W/A/S/D/Q/E walk and
+turn, I/K, J/L, U/O move both hands, x and z shared, y mirrored; R/F the pelvis; SPACE stops; H
+homes); press them in the viewer window. The viewer draws the commanded hand targets (blue), the
+impedance targets (green) and the spring forces (red arrows). The simulation is the evaluation's
+(``ceer-eval tracking``), paced to real time.
+
+``--headless``: no window (where no display exists), for ``--steps`` policy steps, as fast as it
+goes; ``--keys``: a scripted key sequence, pressed before the given policy steps (also with a
+window). ``--record FILE.csv``: the commands sent, as a command file (``ceer-eval tracking
+--commands`` replays it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import os
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ceer_envs.command import commands_from_clip, hand_targets_w, write_command_csv
+from ceer_envs.motion import load_motion, save_motion
+from ceer_envs.render import ARROW_M_PER_N, draw_markers
+from ceer_envs.tasks import track_eval as te
+from ceer_rl.config import runner_cfg
+from ceer_rl.eval import (
+    COMMAND_PUSHES,
+    command_clips,
+    load_tracking_run,
+    make_eval_env,
+    require_student,
+    standing_clip,
+    standing_height_m,
+)
+from ceer_rl.rsl_adapter import load_policy
+from ceer_rl.teleop import GLFW_KEYS, KeyboardTeleop, parse_key_script
+
+KEYBOARD_CLIP_S = 3600.0
+"""The standing reference of a keyboard session (its fall height): one hour, then it starts again."""
+KEYBOARD_CLIP_FPS = 1.0
+"""Its frame rate: it stands still, so one frame a second says all."""
+
+
+class KeyQueue:
+    """Keys pressed in the viewer (its thread) or scripted, taken by the control loop."""
+
+    def __init__(self, script: dict[int, list[str]] | None = None) -> None:
+        self.script = script or {}
+        self._pressed: collections.deque[str] = collections.deque()
+        self._lock = threading.Lock()
+
+    def viewer_callback(self, keycode: int) -> None:
+        if keycode in GLFW_KEYS:
+            with self._lock:
+                self._pressed.append(GLFW_KEYS[keycode])
+
+    def take(self, step: int) -> list[str]:
+        with self._lock:
+            live = list(self._pressed)
+            self._pressed.clear()
+        return self.script.get(step, []) + live
+
+
+def play(policy: Path, motions: Path | None = None, commands: Path | None = None, keyboard: bool = False,
+         pushes: str = "off", seed: int = 0, headless: bool = False, steps: int | None = None,
+         keys: str = "", record: Path | None = None) -> dict:
+    """Run the policy (see the module docstring); returns what happened: steps, episode starts, falls."""
+    if sum(x is not None and x is not False for x in (motions, commands, keyboard)) != 1:
+        raise ValueError("ceer-play: give one of --motions, --commands, --keyboard")
+    if not headless and sys.platform.startswith("linux") and not os.environ.get("DISPLAY") \
+            and not os.environ.get("WAYLAND_DISPLAY"):
+        raise ValueError("ceer-play: no display (DISPLAY is unset) for the viewer; pass --headless --steps N")
+    if headless and steps is None and keyboard:
+        raise ValueError("ceer-play --keyboard --headless: give --steps N (a keyboard session has no end)")
+    script = parse_key_script(keys)
+    if script and not keyboard:
+        raise ValueError("ceer-play: --keys needs --keyboard")
+    ckpt, cfg = load_tracking_run(policy)
+    if commands is not None or keyboard:
+        require_student(ckpt, cfg, "--commands" if commands is not None else "--keyboard")
+        if pushes not in COMMAND_PUSHES:
+            raise ValueError(f"ceer-play with commands: --pushes {pushes}; expected {' or '.join(COMMAND_PUSHES)}")
+    with tempfile.TemporaryDirectory(prefix="ceer-play-") as tmp:
+        rows, teleop = None, None
+        if motions is not None:
+            if not Path(motions).is_file():
+                raise FileNotFoundError(f"--motions {motions}: not a clip file (npz)")
+            clip_path = Path(motions)
+        elif commands is not None:
+            rows = next(iter(command_clips([Path(commands)], Path(tmp)).values()))
+            clip_path = next(Path(tmp).glob("*.npz"))
+        else:
+            z = standing_height_m()
+            clip = standing_clip(np.full(int(KEYBOARD_CLIP_S * KEYBOARD_CLIP_FPS) + 1, z), "keyboard",
+                                 KEYBOARD_CLIP_FPS)
+            clip_path = save_motion(clip, Path(tmp) / "keyboard.npz")
+            teleop = KeyboardTeleop(commands_from_clip(clip)[0])
+        env = make_eval_env(cfg, [clip_path], pushes, 1, seed)
+        te.play_clips(env, [0] * 100_000)
+        env.reset(seed=seed)
+        act = load_policy(ckpt, env, runner_cfg(cfg))
+        if steps is None and headless:  # the clip once (a command file: its rows)
+            steps = len(rows) - 1 if rows is not None else int(round(load_motion(clip_path).duration_s / env.step_dt))
+        return _run(env, act, rows, teleop, KeyQueue(script), headless, steps, record)
+
+
+def _run(env, act, rows, teleop, keys: KeyQueue, headless: bool, steps: int | None, record: Path | None) -> dict:
+    viewer, data, model = None, None, None
+    if not headless:
+        import mujoco
+        import mujoco.viewer
+
+        from ceer_robots.g1 import G1Options, compile_g1
+
+        model = compile_g1(G1Options(visual=True))
+        data = mujoco.MjData(model)
+        viewer = mujoco.viewer.launch_passive(model, data, key_callback=keys.viewer_callback)
+    sent, episodes, falls, frame, k = [], 1, 0, 0, 0
+    t_start = time.perf_counter()
+    try:
+        while (steps is None or k < steps) and (viewer is None or viewer.is_running()):
+            for key in keys.take(k):
+                if teleop is not None:
+                    teleop.press(key)
+            obs = env.observations()
+            if teleop is not None or rows is not None:
+                command = teleop.command() if teleop is not None else rows[min(frame, len(rows) - 1)]
+                obs = {**obs, "command_ee": command[None].astype(np.float32)}
+            sent.append(np.asarray(obs["command_ee"][0], dtype=float))
+            env.step_inplace(act(obs))
+            k += 1
+            frame += 1
+            if te.episode_ended(env)[0]:
+                episodes += 1
+                falls += int(te.is_fall(te.end_reasons(env))[0])
+                frame = 0
+            if viewer is not None:
+                _show(viewer, model, data, env, sent[-1])
+                time.sleep(max(0.0, t_start + k * env.step_dt - time.perf_counter()))
+    finally:
+        if viewer is not None:
+            viewer.close()
+    if record is not None:
+        write_command_csv(record, np.arange(len(sent)) * env.step_dt, np.asarray(sent).reshape(-1, 16))
+    return {"steps": k, "episodes": episodes, "falls": falls, "wall_s": round(time.perf_counter() - t_start, 2),
+            "recorded": None if record is None else str(record)}
+
+
+def _show(viewer, model, data, env, command: np.ndarray) -> None:
+    """Mirror the env's world into the viewer's data, with the markers."""
+    import mujoco
+
+    r = te.readout(env)
+    data.qpos[:] = r.qpos[0]
+    mujoco.mj_forward(model, data)
+    hand_cmd = hand_targets_w(command[None], r.pelvis_pos_w, r.heading_yaw_rad)[0]
+    with viewer.lock():
+        viewer.user_scn.ngeom = 0
+        draw_markers(viewer.user_scn, [("command", hand_cmd[0]), ("impedance", r.hand_target_w[0])],
+                     [("force", np.concatenate((r.push_point_pos_w[0], r.spring_force_w[0] * ARROW_M_PER_N), -1))])
+    viewer.sync()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="ceer-play", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--policy", type=Path, required=True, help="a run or checkpoint folder, or a model_*.pt")
+    src = parser.add_mutually_exclusive_group(required=True)
+    src.add_argument("--motions", type=Path, help="one clip (npz)")
+    src.add_argument("--commands", type=Path, help="one command file (CSV), for a student")
+    src.add_argument("--keyboard", action="store_true", help="keyboard teleoperation of a student")
+    parser.add_argument("--pushes", choices=te.PUSH_MODES, default="off")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--headless", action="store_true", help="no viewer window (runs --steps steps)")
+    parser.add_argument("--steps", type=int, default=None, help="policy steps to run (default: the clip's or file's)")
+    parser.add_argument("--keys", default="", help='scripted keys for --keyboard: "0:W,10:I,25:SPACE"')
+    parser.add_argument("--record", type=Path, default=None, help="write the commands sent to this CSV")
+    args = parser.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)
+    try:
+        out = play(args.policy, args.motions, args.commands, args.keyboard, args.pushes, args.seed, args.headless,
+                   args.steps, args.keys, args.record)
+    except (FileNotFoundError, ValueError, KeyError) as exc:
+        print(f"ceer-play: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"ceer-play: {out['steps']} steps, {out['episodes']} episode(s), {out['falls']} fall(s) in {out['wall_s']} s"
+          + (f"; wrote {out['recorded']}" if out["recorded"] else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
