@@ -15,12 +15,13 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q --disable-pip-version-check -e '.[dev,render,export]'
 	touch $(STAMP)
 
-# headless rendering (MP4s of `ceer-eval tracking --video`, `ceer-motions play --mp4`) and ffprobe:
-# Debian's libosmesa6 and ffmpeg, installed when missing (as root; otherwise a note, and the
+# headless rendering (MP4s of `ceer-eval tracking --video`, `ceer-motions play --mp4`), ffprobe and a
+# virtual display for the viewer's test: Debian's libosmesa6, ffmpeg and xvfb, installed when missing (as root; otherwise a note, and the
 # rendering tests skip)
 system-deps:
 	@missing=""; ldconfig -p | grep -q libOSMesa || missing="$$missing libosmesa6"; \
 	command -v ffprobe >/dev/null || missing="$$missing ffmpeg"; \
+	command -v xvfb-run >/dev/null || missing="$$missing xvfb"; \
 	if [ -n "$$missing" ]; then \
 	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq $$missing >/dev/null; \
 	  else echo "note: missing Debian packages:$$missing (not root: install them to render videos)" >&2; fi; \

@@ -127,6 +127,7 @@ def _run(env, act, rows, teleop, keys: KeyQueue, headless: bool, steps: int | No
 
         model = compile_g1(G1Options(visual=True))
         data = mujoco.MjData(model)
+        threads_before = threading.active_count()
         viewer = mujoco.viewer.launch_passive(model, data, key_callback=keys.viewer_callback)
     sent, episodes, falls, frame, k = [], 1, 0, 0, 0
     t_start = time.perf_counter()
@@ -153,6 +154,11 @@ def _run(env, act, rows, teleop, keys: KeyQueue, headless: bool, steps: int | No
     finally:
         if viewer is not None:
             viewer.close()
+            # the viewer's thread tears down its GL context after close(): exiting before it has
+            # done so crashes the interpreter
+            deadline = time.perf_counter() + 5.0
+            while threading.active_count() > threads_before and time.perf_counter() < deadline:
+                time.sleep(0.01)
     if record is not None:
         write_command_csv(record, np.arange(len(sent)) * env.step_dt, np.asarray(sent).reshape(-1, 16))
     return {"steps": k, "episodes": episodes, "falls": falls, "wall_s": round(time.perf_counter() - t_start, 2),

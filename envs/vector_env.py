@@ -151,9 +151,15 @@ class CeerVectorEnv(VectorEnv):
         done_ids = np.flatnonzero(self.terminated | self.truncated)
         info: dict[str, Any] = {}
         if self.return_final_obs and len(done_ids):
+            # the finished worlds' last observations, without moving any history on: the step's own
+            # observation below moves every history by one
+            histories = {g: {t: h.copy() for t, h in grp.histories.items()} for g, grp in self.obs_groups.items()}
             self._compute_obs(None)
             info["final_obs"] = {g: grp.buffer.copy() for g, grp in self.obs_groups.items()}
             info["_final_obs"] = self.terminated | self.truncated
+            for g, grp in self.obs_groups.items():
+                for t, h in histories[g].items():
+                    grp.histories[t][:] = h
         log = self.rewards.pop_episode_sums(done_ids, self.episode_length * self.step_dt)
         for name, mask in self.terminations.masks.items():
             if len(done_ids):

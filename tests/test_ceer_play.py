@@ -1,5 +1,8 @@
 """``ceer-play`` (a policy live in the viewer) and its keyboard teleoperation (``ceer_rl.teleop``)."""
 
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -84,3 +87,19 @@ def test_ceer_play_refuses_what_it_cannot_do(student_dir, monkeypatch, capsys):
     assert "give --steps N" in capsys.readouterr().err
     assert play_main(["--policy", str(student_dir), "--keyboard", "--headless", "--steps", "2", "--keys", "1:Z"]) == 1
     assert "--keys: entry '1:Z'" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="needs xvfb (installed by make test)")
+def test_ceer_play_opens_the_viewer_on_a_virtual_display(student_dir, tmp_path):
+    """The live viewer (a window on Xvfb), driven by scripted keys, paced to real time."""
+    record = tmp_path / "keys.csv"
+    proc = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 640x480x24", sys.executable, "-m", "ceer_rl.play",
+                           "--policy", str(student_dir), "--keyboard", "--steps", "25", "--keys", "0:S,5:U",
+                           "--record", str(record)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "ceer-play: 25 steps" in proc.stdout
+    wall = float(proc.stdout.split(" in ")[-1].split(" s")[0])
+    assert wall >= 25 * 0.02 * 0.9  # real time, not as fast as it goes
+    _, c = read_command_csv(record)
+    np.testing.assert_allclose(c[:, col("root_x")], -0.1, atol=1e-6)
+    np.testing.assert_allclose(c[5:, col("left_z")] - c[0, col("left_z")], 0.02, atol=1e-6)

@@ -219,3 +219,22 @@ def test_fall_penalty_counts_only_the_named_terminations():
     assert env.cfg.rewards["fall"].weight == -500.0  # the shipped recipe's (TrackRewardsCfg)
     with pytest.raises(KeyError, match=r"terminated_by: \['no_such_end'\]"):
         rew.terminated_by(env, ("no_such_end",))
+
+
+def test_a_final_observation_moves_no_history_on():
+    """With final observations on, a world that goes on gets the same observations (histories
+    included) as with them off, also at the steps where another world finished."""
+    envs = [make_vec_env("CEER/G1Stand-v0", num_envs=3, seed=0, nthread=1, obs_noise=False, return_final_obs=flag)
+            for flag in (True, False)]
+    zeros = np.zeros((3, envs[0].num_actions), np.float32)
+    for env in envs:
+        env.reset(seed=0)
+    for k in range(6):
+        if k == 3:
+            for env in envs:  # world 1 falls at this step
+                env.sim.qpos[1, 2] = 0.2
+                env.sim.refresh(np.array([1]))
+        (obs_a, *_, info_a), (obs_b, *_) = (env.step(zeros) for env in envs)
+        for g in obs_a:
+            np.testing.assert_array_equal(obs_a[g], obs_b[g])
+        assert ("final_obs" in info_a) == (k == 3)
