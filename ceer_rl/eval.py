@@ -46,7 +46,6 @@ import argparse
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -65,7 +64,7 @@ from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
 from ceer_envs.tasks import track_eval as te
 from ceer_envs.tasks.track_eval import hand_rot_errors_rad
 from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of
-from ceer_rl.media import EpisodeMedia, write_plot, write_video
+from ceer_rl.media import EpisodeMedia, MediaRequest, write_media
 from ceer_rl.metrics import EpisodeTrace, markdown_table, summarize
 from ceer_rl.rsl_adapter import latest_checkpoint, load_policy
 
@@ -164,17 +163,6 @@ def require_student(ckpt: Path, cfg: DictConfig, what: str) -> None:
     if not set(reads) <= {"proprio", "command_ee"}:
         raise ValueError(f"{what}: {ckpt} reads {reads}; commands drive a policy that reads only "
                          "proprio and command_ee (a student)")
-
-
-@dataclass(frozen=True)
-class MediaRequest:
-    """Videos of the first ``video_episodes`` episodes into ``video_dir`` and a plot of every
-    episode into ``plots_dir`` (``ceer_rl.media``); None: not made."""
-
-    video_dir: Path | None = None
-    plots_dir: Path | None = None
-    video_episodes: int | None = None
-    """None: every episode."""
 
 
 def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: str = "default",
@@ -276,20 +264,6 @@ def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, see
     if made is not None:
         result["media"] = made
     return result
-
-
-def write_media(traces: list[EpisodeTrace], recorded: list[EpisodeMedia], media: MediaRequest) -> dict:
-    """The videos and plots ``media`` asks for (``ceer_rl.media``); returns their paths."""
-    made = {"videos": [], "plots": []}
-    for i, (trace, rec) in enumerate(zip(traces, recorded, strict=True)):
-        if not trace.ee_pos_err_m:
-            continue
-        if media.plots_dir is not None:
-            made["plots"].append(str(write_plot(trace, rec, media.plots_dir, i)))
-        if media.video_dir is not None and (media.video_episodes is None or i < media.video_episodes):
-            made["videos"].append(str(write_video(trace, rec, media.video_dir, i)))
-            print(f"wrote {made['videos'][-1]}", file=sys.stderr, flush=True)
-    return made
 
 
 def split_clips(split: str) -> list[Path]:

@@ -14,6 +14,7 @@ Per recorded episode ``i`` of clip ``C``:
 from __future__ import annotations
 
 import re
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -139,3 +140,28 @@ def write_plot(trace: EpisodeTrace, media: EpisodeMedia, out_dir: Path, index: i
         fig.savefig(tmp, format="png", dpi=80)
     plt.close(fig)
     return out
+
+
+@dataclass(frozen=True)
+class MediaRequest:
+    """Videos of the first ``video_episodes`` episodes into ``video_dir`` and a plot of every
+    episode into ``plots_dir`` (``ceer_rl.media``); None: not made."""
+
+    video_dir: Path | None = None
+    plots_dir: Path | None = None
+    video_episodes: int | None = None
+    """None: every episode."""
+
+
+def write_media(traces: list[EpisodeTrace], recorded: list[EpisodeMedia], media: MediaRequest) -> dict:
+    """The videos and plots ``media`` asks for (``ceer_rl.media``); returns their paths."""
+    made = {"videos": [], "plots": []}
+    for i, (trace, rec) in enumerate(zip(traces, recorded, strict=True)):
+        if not trace.ee_pos_err_m:
+            continue
+        if media.plots_dir is not None:
+            made["plots"].append(str(write_plot(trace, rec, media.plots_dir, i)))
+        if media.video_dir is not None and (media.video_episodes is None or i < media.video_episodes):
+            made["videos"].append(str(write_video(trace, rec, media.video_dir, i)))
+            print(f"wrote {made['videos'][-1]}", file=sys.stderr, flush=True)
+    return made

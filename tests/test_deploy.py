@@ -1,6 +1,7 @@
 """The deployment loop (``ceer-deploy sim2sim``): its observation equals the env's, its motor
 drivers apply the PD law, it stands apart from torch and the vector env, and bad input is refused."""
 
+import ctypes.util
 import json
 import subprocess
 import sys
@@ -110,7 +111,10 @@ def test_sim2sim_plays_a_clip_and_a_command_file_and_writes_evals_results(studen
 
     clip = load_motion(WALK)
     csv = write_command_csv(tmp_path / "walk.csv", np.arange(60) / 50.0, commands_from_clip(clip)[:60])
-    for args in (["--motions", str(WALK), "--pushes", "default"], ["--commands", str(csv), "--pushes", "kicks"]):
+    render = ctypes.util.find_library("OSMesa") is not None  # make test installs it; without it, plots only
+    media = ["--plots", str(tmp_path / "plots")] + (["--video", str(tmp_path / "video"), "--video-episodes", "1"]
+                                                     if render else [])
+    for args in (["--motions", str(WALK), "--pushes", "default", *media], ["--commands", str(csv), "--pushes", "kicks"]):
         out = tmp_path / args[0].strip("-")
         assert deploy_main(["sim2sim", "--onnx", str(student_onnx), *args, "--episodes", "2", "--seed", "1",
                             "--out", str(out)]) == 0
@@ -119,7 +123,10 @@ def test_sim2sim_plays_a_clip_and_a_command_file_and_writes_evals_results(studen
         assert result["episodes"] == 2 and result["deploy"]["physics_hz"] == 1000
         keys_of_eval = set(summarize(_one_trace())) | {"per_clip", "policy", "pushes", "seed", "wall_s", "motions"}
         assert keys_of_eval <= set(result)
-    assert result["commands"] == [str(csv)] and list(result["per_clip"]) == ["walk"]
+        if args[0] == "--motions":  # a plot of each episode, a video of the first
+            assert [Path(f).name for f in result["media"]["plots"]] == [f"00{i}_{WALK.stem}.png" for i in (0, 1)]
+            assert [Path(f).name for f in result["media"]["videos"]] == ([f"000_{WALK.stem}.mp4"] if render else [])
+    assert result["commands"] == [str(csv)] and list(result["per_clip"]) == ["walk"] and "media" not in result
 
 
 def _one_trace():

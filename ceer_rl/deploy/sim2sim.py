@@ -3,7 +3,7 @@ code, as it would run on the robot.
 
   ceer-deploy sim2sim --onnx FILE (--motions CLIP_OR_DIR... | --commands FILE.csv...)
                       [--pushes off|default|springs|kicks] [--episodes N] [--seed S] [--out DIR]
-                      [--sensor-noise default|off] [--physics-hz 1000]
+                      [--sensor-noise default|off] [--physics-hz 1000] [--video DIR] [--plots DIR]
 
 Everything about the policy comes from the ONNX file's metadata (``ceer_rl.deploy.contract``);
 no project config is read. Physics runs at ``--physics-hz`` (1 kHz) on the robot's MJCF with
@@ -19,7 +19,8 @@ forces at the hands and torso (``ceer_envs.tasks.track_eval``: the same schedule
 code) and pelvis kicks; a command file plays with ``off`` or ``kicks``. The hands are judged
 against their impedance targets (a command file's: its targets), the root against the command's
 root part, and a fall is the pelvis's height or tilt leaving the reference's. It prints the same
-table and writes the same ``DIR/results.json`` (atomically), with a ``deploy`` entry saying how it ran.
+table and writes the same ``DIR/results.json`` (atomically), with a ``deploy`` entry saying how it ran;
+``--video DIR`` and ``--plots DIR`` make ``ceer-eval``'s videos and plots (``ceer_rl.media``).
 This module imports neither torch nor the vector env.
 """
 
@@ -34,8 +35,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from ceer_envs import math_np
 from ceer_envs.atomic import write_json_atomic
-from ceer_envs.command import COLUMNS
+from ceer_envs.command import COLUMNS, hand_targets_w
 from ceer_envs.mdp.events import draw_kick
 from ceer_envs.mdp.forces import POINT_SITES, ForceCfg, SpringField, point_wrenches
 from ceer_envs.mdp.tracking import pelvis_height_deviates, pelvis_tilt_deviates
@@ -51,6 +53,7 @@ from ceer_envs.tasks.track_eval import (
 from ceer_rl.deploy.commands import ClipCommands, FileCommands, Reference
 from ceer_rl.deploy.contract import StudentContract
 from ceer_rl.deploy.robot import DEFAULT_NOISE, NO_NOISE, PHYSICS_HZ, G1Plant, ProprioObserver, SensorNoise
+from ceer_rl.media import EpisodeMedia, MediaRequest, write_media
 from ceer_rl.metrics import EpisodeTrace, markdown_table, summarize
 
 ROOT_COMMAND = [COLUMNS.index(c) for c in ("root_x", "root_y", "root_yaw")]
@@ -121,8 +124,9 @@ class Sim2Sim:
         return bool((now != warnings_before).any() or not np.isfinite(d.qpos).all() or not np.isfinite(d.qvel).all())
 
     def episode(self, source: ClipCommands | FileCommands, disturbances: Disturbances,
-                rng: np.random.Generator) -> EpisodeTrace:
-        """Play ``source`` from its start to its end or a fall; the trace ``ceer-eval`` keeps."""
+                rng: np.random.Generator, media: EpisodeMedia | None = None) -> EpisodeTrace:
+        """Play ``source`` from its start to its end or a fall; the trace ``ceer-eval`` keeps (and,
+        into ``media``, what a video and a plot of it need)."""
         plant, d = self.plant, self.plant.data
         trace = EpisodeTrace(clip=source.name, dt=self.dt)
         plant.set_state(*source.start_state())
@@ -162,6 +166,10 @@ class Sim2Sim:
                 return trace
             x_imp, _ = springs.impedance(ref.point_ref_w[None], ref.point_ref_vel_w[None], self.kp_imp, self.dt)
             self._record(trace, ref, x_imp[0, :2], force[0], kicked)
+            if media is not None:
+                hand_command = hand_targets_w(ref.command[None], d.qpos[None, 0:3],
+                                              math_np.yaw_from_quat(d.qpos[None, 3:7]))[0][0]
+                media.append(d.qpos, hand_command, x_imp[0, :2], self.point_pos_w()[0], force[0])
             obs = self.observer.observe(plant.sense(self.noise, rng))
 
     def _reference(self, source: ClipCommands | FileCommands, t: float) -> Reference:
@@ -198,7 +206,7 @@ class Sim2Sim:
 
 def sim2sim(onnx: Path, motions: list[Path] | None = None, commands: list[Path] | None = None,
             pushes: str = "default", episodes: int = 20, seed: int = 0, physics_hz: int = PHYSICS_HZ,
-            sensor_noise: bool = True) -> dict:
+            sensor_noise: bool = True, media: MediaRequest | None = None) -> dict:
     """Run the episodes (see the module docstring); ``ceer-eval tracking``'s result, with ``deploy``."""
     if (motions is None) == (commands is None):
         raise ValueError("sim2sim: give either motions or commands")
@@ -220,12 +228,13 @@ def sim2sim(onnx: Path, motions: list[Path] | None = None, commands: list[Path] 
         sources = [ClipCommands(f, loop.plant.model, c.command_root_horizon_s) for f in files]
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
-    traces = []
+    traces, recorded = [], [EpisodeMedia() for _ in range(episodes)] if media else None
     for i in range(episodes):
-        traces.append(loop.episode(sources[i % len(sources)], disturbances, rng))
+        traces.append(loop.episode(sources[i % len(sources)], disturbances, rng, recorded[i] if media else None))
         print(f"episode {i + 1}/{episodes}: {traces[-1].clip}, {len(traces[-1].ee_pos_err_m) * loop.dt:.1f} s, "
               f"{traces[-1].end}", file=sys.stderr, flush=True)
     wall = time.perf_counter() - t0
+    made = write_media(traces, recorded, media) if media else None
     traces = [t for t in traces if t.ee_pos_err_m]
     result = summarize(traces)
     result["per_clip"] = {name: summarize([t for t in traces if t.clip == name])
@@ -235,6 +244,8 @@ def sim2sim(onnx: Path, motions: list[Path] | None = None, commands: list[Path] 
                    "deploy": {"physics_hz": physics_hz, "policy_hz": c.policy_hz, "sensor_noise": asdict(noise),
                               "pd": "torque motors, tau = clip(kp (q* - q) - kd qdot, effort limit) at every "
                                     "physics step"}})
+    if made is not None:
+        result["media"] = made
     return result
 
 
@@ -253,10 +264,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=Path("eval_out/sim2sim"))
     p.add_argument("--sensor-noise", choices=("default", "off"), default="default")
     p.add_argument("--physics-hz", type=int, default=PHYSICS_HZ)
+    p.add_argument("--video", type=Path, default=None, metavar="DIR", help="MP4s of the episodes (as ceer-eval's)")
+    p.add_argument("--video-episodes", type=int, default=None, metavar="N", help="with --video: the first N only")
+    p.add_argument("--plots", type=Path, default=None, metavar="DIR", help="a PNG of every episode")
     args = parser.parse_args(argv)
     try:
+        media = MediaRequest(args.video, args.plots, args.video_episodes) if args.video or args.plots else None
         result = sim2sim(args.onnx, args.motions, args.commands, args.pushes, args.episodes, args.seed,
-                         args.physics_hz, args.sensor_noise == "default")
+                         args.physics_hz, args.sensor_noise == "default", media)
     except (FileNotFoundError, ValueError, KeyError) as exc:
         print(f"ceer-deploy: error: {exc}", file=sys.stderr)
         return 1
