@@ -125,7 +125,8 @@ def test_sim2sim_plays_a_clip_and_a_command_file_and_writes_evals_results(studen
         assert keys_of_eval <= set(result)
         if args[0] == "--motions":  # a plot of each episode, a video of the first
             assert [Path(f).name for f in result["media"]["plots"]] == [f"00{i}_{WALK.stem}.png" for i in (0, 1)]
-            assert [Path(f).name for f in result["media"]["videos"]] == ([f"000_{WALK.stem}.mp4"] if render else [])
+            videos = [Path(f).name for f in result["media"]["videos"]]
+            assert videos == ([f"000_{WALK.stem}.mp4"] if render else [])
     assert result["commands"] == [str(csv)] and list(result["per_clip"]) == ["walk"] and "media" not in result
 
 
