@@ -114,7 +114,8 @@ def test_sim2sim_plays_a_clip_and_a_command_file_and_writes_evals_results(studen
     render = ctypes.util.find_library("OSMesa") is not None  # make test installs it; without it, plots only
     media = ["--plots", str(tmp_path / "plots")] + (["--video", str(tmp_path / "video"), "--video-episodes", "1"]
                                                      if render else [])
-    for args in (["--motions", str(WALK), "--pushes", "default", *media], ["--commands", str(csv), "--pushes", "kicks"]):
+    for args in (["--motions", str(WALK), "--pushes", "default", *media],
+                 ["--commands", str(csv), "--pushes", "kicks"]):
         out = tmp_path / args[0].strip("-")
         assert deploy_main(["sim2sim", "--onnx", str(student_onnx), *args, "--episodes", "2", "--seed", "1",
                             "--out", str(out)]) == 0
