@@ -9,6 +9,9 @@ ONNX inference time per control step on one core.
 (b) That run's student exported by ``ceer-export onnx`` (the shipped architecture: estimators,
     normalisers, policy) and run by onnxruntime on one thread, one observation at a time as a
     robot's control loop does: the median and 99th percentile of ``--calls`` calls.
+(c) The deployment loop (``ceer-deploy sim2sim``: 1 kHz physics with the motor drivers' PD law,
+    the sensors, the policy) on a standing command, episodes played back to back for
+    ``--ticks`` control steps: wall time per control step and the real-time factor.
 
 Results go to stdout and into BENCHMARKS.md between the ``bench:student:begin``/``end`` markers.
 """
@@ -76,13 +79,33 @@ def onnx_latency(onnx_path: Path, calls: int) -> dict:
             "calls": calls, "size_bytes": onnx_path.stat().st_size}
 
 
-def run(iterations: int, calls: int) -> list[str]:
+def deploy_loop_time(onnx_path: Path, ticks: int) -> dict:
+    """Wall time per control step of the deployment loop on a standing command file (ms)."""
+    from ceer_envs.command import commands_from_clip, write_command_csv
+    from ceer_rl.deploy.commands import FileCommands
+    from ceer_rl.deploy.sim2sim import Disturbances, Sim2Sim
+    from ceer_rl.eval import standing_clip, standing_height_m
+
+    loop = Sim2Sim(onnx_path)
+    stand = commands_from_clip(standing_clip(np.full(101, standing_height_m()), "stand"))
+    csv = write_command_csv(onnx_path.parent / "stand.csv", np.arange(len(stand)) * 0.02, stand)
+    source, rng = FileCommands(csv, loop.contract.policy_hz, loop.plant.stand_qpos), np.random.default_rng(0)
+    done, t0 = 0, time.perf_counter()
+    while done < ticks:
+        done += len(loop.episode(source, Disturbances.of("off"), rng).ee_pos_err_m) + 1
+    ms = (time.perf_counter() - t0) / done * 1e3
+    return {"ms_per_step": ms, "steps": done, "realtime_factor": 1e3 / loop.contract.policy_hz / ms,
+            "physics_hz": round(loop.plant.substeps * loop.contract.policy_hz)}
+
+
+def run(iterations: int, calls: int, ticks: int) -> list[str]:
     with tempfile.TemporaryDirectory(prefix="ceer-bench-student-") as tmp:
         run_dir = Path(tmp) / "student"
         stages = training_throughput(run_dir, iterations)
         onnx_path = Path(tmp) / "student.onnx"
         export_onnx(run_dir, onnx_path)
         latency = onnx_latency(onnx_path, calls)
+        deploy = deploy_loop_time(onnx_path, ticks)
     lines = [f"## Student (`python -m ceer_rl.bench_student --iterations {iterations} --calls {calls}`)", "",
              f"Measured {dt.date.today().isoformat()} on {platform.machine()}, {os.cpu_count()} cores; "
              f"`ceer-train stage=student` from the shipped teacher, {stages[0]['num_envs']} worlds.", "",
@@ -91,7 +114,10 @@ def run(iterations: int, calls: int) -> list[str]:
               for s in stages]
     lines += ["", f"ONNX inference per control step (onnxruntime, 1 thread, batch 1, the whole student: "
               f"estimators, normalisers, policy; {latency['size_bytes'] / 1e6:.2f} MB): median "
-              f"{latency['median_ms']:.3f} ms, p99 {latency['p99_ms']:.3f} ms over {calls:,} calls (target < 0.5 ms)."]
+              f"{latency['median_ms']:.3f} ms, p99 {latency['p99_ms']:.3f} ms over {calls:,} calls (target < 0.5 ms).",
+              "", f"Deployment loop (`ceer-deploy sim2sim`: physics at {deploy['physics_hz']} Hz with the drivers' "
+              f"PD law, sensors, onnxruntime; one process): {deploy['ms_per_step']:.2f} ms per 20 ms control step "
+              f"over {deploy['steps']:,} steps, {deploy['realtime_factor']:.1f}x real time."]
     return lines
 
 
@@ -100,12 +126,13 @@ def main(argv: list[str] | None = None) -> None:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--iterations", type=int, default=6, help="per stage")
     parser.add_argument("--calls", type=int, default=5000)
+    parser.add_argument("--ticks", type=int, default=2000, help="control steps of the deployment loop")
     parser.add_argument("--out", type=Path, default=Path("BENCHMARKS.md"))
     parser.add_argument("--no-write", action="store_true", help="print only")
     args = parser.parse_args(argv)
     if args.iterations < 2:
         parser.error("--iterations: at least 2 per stage (the first of each is left out)")
-    lines = run(args.iterations, args.calls)
+    lines = run(args.iterations, args.calls, args.ticks)
     print("\n".join(lines))
     if not args.no_write:
         write_benchmarks(lines, args.out, "student")
