@@ -351,13 +351,15 @@ def _with_torch_threads(fn, threads: int):
 
 def resume(runner: CeerRunner, checkpoint: Path | dict) -> int:
     """Load every state (models, optimizer, iteration, env) of ``checkpoint`` (a file, or its
-    :func:`load_checkpoint` contents). Returns the number of iterations completed: a checkpoint is
-    saved at the end of iteration ``iter`` (0-based), so training goes on with iteration
-    ``iter + 1``. (The learning rate is the optimizer's, as saved;
-    :meth:`CeerRunner.apply_algorithm_settings` sets the config's.)
+    :func:`load_checkpoint` contents; without an optimizer state, the optimizer starts fresh).
+    Returns the number of iterations completed: a checkpoint is saved at the end of iteration
+    ``iter`` (0-based), so training goes on with iteration ``iter + 1``. (The learning rate is the
+    optimizer's, as saved; :meth:`CeerRunner.apply_algorithm_settings` sets the config's.)
     """
     state = checkpoint if isinstance(checkpoint, dict) else load_checkpoint(checkpoint)
-    runner.alg.load(state, None, True)
+    # a shipped student keeps no optimizer state (its size limit): training goes on with a fresh one
+    has_optimizer = "optimizer_state_dict" in state
+    runner.alg.load(state, None if has_optimizer else {"actor": True, "critic": True, "iteration": True}, True)
     env_state = checkpoint_env_state(state)
     if env_state is not None:  # older files kept no env state
         runner.env.env.load_state_dict(env_state)

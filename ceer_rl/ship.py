@@ -8,6 +8,10 @@ commit, package versions, one pooled evaluation table, the commands), ``card.jso
 data, with every evaluation given by ``--eval results.json ...``) and ``curve.csv`` (the learning
 curve from the run's TensorBoard logs). ``--parent-card CARD.json``: the card of the shipped
 checkpoint the run was resumed from, whose curve and wall time come first.
+
+A student (``stage=student``) ships with its ONNX file (``ceer-export onnx``: ``OUT/policy.onnx``)
+and without its optimizer state, so that the folder stays within ``STUDENT_MAX_BYTES``; training
+from it starts a fresh optimizer.
 """
 
 from __future__ import annotations
@@ -41,6 +45,8 @@ from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES
 PACKAGES = ("mujoco", "torch", "rsl-rl-lib", "gymnasium", "numpy", "hydra-core")
 CURVE_FIELDS = ("iteration", "wall_s", "env_steps", "mean_episode_length", "mean_reward")
 CARD_FIELDS = {"iterations": int, "train_wall_s": (int, float)}
+STUDENT_MAX_BYTES = 10_000_000
+"""A shipped student's folder at most (checkpoint, ONNX file, card)."""
 
 
 def run_saves(run: Path) -> dict[int, Path]:
@@ -200,6 +206,14 @@ def card_markdown(card: dict) -> str:
               f"- Reproduce: `{card['reproduce']}`.",
               f"- Continue: `{card['continue']}`.",
               "- Learning curve: `curve.csv`; the recipe: `config.yaml` (its `schedule` gives the phases)."]
+    if card.get("onnx"):
+        o = card["onnx"]
+        lines += [f"- ONNX: `{o['file']}` ({o['size_bytes'] / 1e6:.2f} MB; inputs "
+                  + ", ".join(f"`{k}` {v}" for k, v in o["inputs"].items())
+                  + f"; onnxruntime equals torch to {o['max_abs_diff_vs_torch']:.1e}), its deployment contract in "
+                  "its metadata (`ceer-deploy sim2sim --onnx` runs it); this folder "
+                  f"{card.get('folder_bytes', 0) / 1e6:.2f} MB (no optimizer state: training from it starts a "
+                  "fresh one)."]
     if pooled:
         lines += ["", "## Evaluation", "", f"`{card['eval_command']}`, {pooled['evaluations']} runs pooled (every "
                   "frame of every episode; hands against their impedance targets; a fall: the pelvis height or "
@@ -233,14 +247,31 @@ def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = Non
         "interface": interface(cfg), "provenance": provenance(), "curve": curve,
         "pooled_eval": pooled_evaluation(results), "eval": results,
         "eval_command": eval_command or "ceer-eval tracking --policy " + str(out),
-        "reproduce": f"ceer-train stage={cfg.stage.name} && python -m ceer_rl.ship --run runs/{cfg.stage.name}/"
-                     f"default --out {out}",
+        "reproduce": f"ceer-train stage={cfg.stage.name} && python -m ceer_rl.ship --run "
+                     f"{cfg.get('run_dir') or run} --out {out}",
         "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
     }
+    student = cfg.stage.name == "student"
+    if student:
+        state = {k: v for k, v in state.items() if k != "optimizer_state_dict"}
     # the files are written only once the card is made, so a bad results.json changes none of them
     atomic_torch_save(state, out / "model.pt")
     copy_atomic(run / "config.yaml", out / "config.yaml")
+    if student:
+        from ceer_rl.export import export_onnx
+
+        exported = export_onnx(out, out / "policy.onnx")
+        card["onnx"] = {"file": "policy.onnx", "size_bytes": (out / "policy.onnx").stat().st_size,
+                        "max_abs_diff_vs_torch": exported["max_abs_diff"], "inputs": exported["metadata"]["inputs"],
+                        "outputs": exported["metadata"]["outputs"]}
     write_card(out, card)
+    if student:  # the card names the folder's size, which the card is part of: write it until it holds
+        while (total := sum(f.stat().st_size for f in out.iterdir() if f.is_file())) != card.get("folder_bytes"):
+            card["folder_bytes"] = total
+            write_card(out, card)
+        if total > STUDENT_MAX_BYTES:
+            raise ValueError(f"{out}: {total / 1e6:.2f} MB, more than a shipped student's "
+                             f"{STUDENT_MAX_BYTES / 1e6:g} MB")
     return card
 
 

@@ -111,11 +111,12 @@ STUDENT_TINY = ["stage=student", "env.num_envs=8", "env.sim_threads=1", "algo.nu
                 "schedule=[{start:0,set:{algo:{algorithm:{imitation:true,learning_rate:0.0003}}}},{start:2,set:{}}]"]
 
 
-def _train_student(run_dir, iterations):
+def _train_student(run_dir, iterations, *overrides):
     import subprocess
     import sys
 
-    cmd = [sys.executable, "-m", "ceer_rl.train", f"run_dir={run_dir}", f"max_iterations={iterations}", *STUDENT_TINY]
+    cmd = [sys.executable, "-m", "ceer_rl.train", f"run_dir={run_dir}", f"max_iterations={iterations}", *STUDENT_TINY,
+           *overrides]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=600)
 
 
@@ -176,6 +177,20 @@ def test_two_stage_training_from_the_teacher_resumes_in_its_stage(tmp_path):
         evaluate_tracking(run, commands=[csv_path], pushes="default", episodes=1)
     with pytest.raises(ValueError, match="reads .*ref_joints.*a student"):
         evaluate_tracking(ROOT / "checkpoints" / "teacher", commands=[csv_path], pushes="off", episodes=1)
+
+    # shipped: with its ONNX file, without the optimizer state, within 10 MB; training goes on from it
+    from ceer_rl.deploy.contract import read_metadata
+    from ceer_rl.ship import STUDENT_MAX_BYTES, ship
+
+    out = tmp_path / "shipped"
+    card = ship(run, out, [])
+    shipped = load_checkpoint(out / "model.pt")
+    assert "optimizer_state_dict" not in shipped and "estimators.ref_joints.0.weight" in shipped["actor_state_dict"]
+    assert card["onnx"]["max_abs_diff_vs_torch"] <= 1e-5 and read_metadata(out / "policy.onnx")["policy_hz"] == 50
+    assert card["folder_bytes"] == sum(f.stat().st_size for f in out.iterdir()) <= STUDENT_MAX_BYTES
+    assert "policy.onnx" in (out / "CARD.md").read_text() and card["reproduce"].endswith(f"--run {run} --out {out}")
+    cont = _train_student(tmp_path / "continued", 5, f"resume_from={out / 'model.pt'}")
+    assert cont.returncode == 0 and "(4 iterations done)" in cont.stdout, cont.stderr[-2000:]
 
 
 def _losses(run):
