@@ -192,3 +192,49 @@ def test_a_contract_with_a_term_no_sensor_gives_is_refused():
     meta["default_joint_pos_rad"] = meta["default_joint_pos_rad"][:28]
     with pytest.raises(ValueError, match="x.onnx: metadata key 'default_joint_pos_rad': expected 29"):
         StudentContract.from_metadata(meta, Path("x.onnx"))
+
+
+@pytest.fixture(scope="module")
+def still_onnx(student_onnx, tmp_path_factory):
+    """A policy that always answers 0 (the default pose), with the student's contract: an ONNX graph
+    made by hand, so the loop's disturbances can be watched on a robot that only holds its pose."""
+    import onnx
+    from onnx import TensorProto, helper
+
+    graph = helper.make_graph(
+        [helper.make_node("MatMul", ["proprio", "wp"], ["a"]), helper.make_node("MatMul", ["command_ee", "wc"], ["b"]),
+         helper.make_node("Add", ["a", "b"], ["actions"])], "still",
+        [helper.make_tensor_value_info("proprio", TensorProto.FLOAT, [1, 151]),
+         helper.make_tensor_value_info("command_ee", TensorProto.FLOAT, [1, 16])],
+        [helper.make_tensor_value_info("actions", TensorProto.FLOAT, [1, 29])],
+        [helper.make_tensor("wp", TensorProto.FLOAT, [151, 29], np.zeros(151 * 29)),
+         helper.make_tensor("wc", TensorProto.FLOAT, [16, 29], np.zeros(16 * 29))])
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
+    model.ir_version = onnx.load(str(student_onnx)).ir_version
+    for p in onnx.load(str(student_onnx)).metadata_props:
+        model.metadata_props.add(key=p.key, value=p.value)
+    out = tmp_path_factory.mktemp("still") / "still.onnx"
+    onnx.save(model, str(out))
+    return out
+
+
+def test_the_loop_applies_the_evaluations_springs_and_kicks_and_none_when_off(still_onnx):
+    import tempfile
+
+    from ceer_envs.motion import save_motion
+    from ceer_rl.deploy.commands import ClipCommands
+    from ceer_rl.deploy.sim2sim import Disturbances, Sim2Sim
+    from ceer_rl.eval import standing_clip, standing_height_m
+
+    loop = Sim2Sim(still_onnx, noise=NO_NOISE)
+    with tempfile.TemporaryDirectory() as tmp:
+        clip = save_motion(standing_clip(np.full(301, standing_height_m()), "stand"), Path(tmp) / "stand.npz")
+        source = ClipCommands(clip, loop.plant.model, loop.contract.command_root_horizon_s)
+    pushed = Disturbances(springs=True, kick_speed_m_s=0.1, kick_interval_s=(0.5, 1.0))
+    rng = np.random.default_rng(0)
+    traces = [loop.episode(source, pushed, rng) for _ in range(4)]
+    forces = np.concatenate([np.asarray(t.force_xy_n) for t in traces])
+    assert forces.max() > 1.0 and all(t.kick_frames for t in traces if len(t.ee_pos_err_m) > 60)
+    quiet = loop.episode(source, Disturbances.of("off"), rng)
+    assert np.asarray(quiet.force_xy_n).max() == 0.0 and not quiet.kick_frames
+    assert len(quiet.ee_pos_err_m) > 50  # holding the default pose, it stands for a while
