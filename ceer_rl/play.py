@@ -12,6 +12,10 @@ homes); press them in the viewer window. The viewer draws the commanded hand tar
 impedance targets (green) and the spring forces (red arrows). The simulation is the evaluation's
 (``ceer-eval tracking``), paced to real time.
 
+``--policy FILE.onnx``: an exported student in the deployment loop instead
+(``ceer-deploy sim2sim``: 1 kHz physics with torque motors, observations from sensors), on a clip,
+a command file or the keyboard.
+
 ``--headless``: no window (where no display exists), for ``--steps`` policy steps, as fast as it
 goes; ``--keys``: a scripted key sequence, pressed before the given policy steps (also with a
 window). ``--record FILE.csv``: the commands sent, as a command file (``ceer-eval tracking
@@ -31,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ceer_envs import math_np
 from ceer_envs.command import commands_from_clip, hand_targets_w, write_command_csv
 from ceer_envs.motion import load_motion, save_motion
 from ceer_envs.render import ARROW_M_PER_N, draw_markers
@@ -68,10 +73,11 @@ class KeyQueue:
                 self._pressed.append(GLFW_KEYS[keycode])
 
     def take(self, step: int) -> list[str]:
+        """The keys scripted for policy step ``step`` (once) and those pressed since the last call."""
         with self._lock:
             live = list(self._pressed)
             self._pressed.clear()
-        return self.script.get(step, []) + live
+        return self.script.pop(step, []) + live
 
 
 def play(policy: Path, motions: Path | None = None, commands: Path | None = None, keyboard: bool = False,
@@ -88,6 +94,9 @@ def play(policy: Path, motions: Path | None = None, commands: Path | None = None
     script = parse_key_script(keys)
     if script and not keyboard:
         raise ValueError("ceer-play: --keys needs --keyboard")
+    if Path(policy).suffix == ".onnx":
+        return _play_onnx(Path(policy), motions, commands, keyboard, pushes, seed, headless, steps,
+                          KeyQueue(script), record)
     ckpt, cfg = load_tracking_run(policy)
     if commands is not None or keyboard:
         require_student(ckpt, cfg, "--commands" if commands is not None else "--keyboard")
@@ -120,15 +129,7 @@ def play(policy: Path, motions: Path | None = None, commands: Path | None = None
 def _run(env, act, rows, teleop, keys: KeyQueue, headless: bool, steps: int | None, record: Path | None) -> dict:
     viewer, data, model = None, None, None
     if not headless:
-        import mujoco
-        import mujoco.viewer
-
-        from ceer_robots.g1 import G1Options, compile_g1
-
-        model = compile_g1(G1Options(visual=True))
-        data = mujoco.MjData(model)
-        threads_before = threading.active_count()
-        viewer = mujoco.viewer.launch_passive(model, data, key_callback=keys.viewer_callback)
+        viewer, model, data, threads_before = _open_viewer(keys)
     sent, episodes, falls, frame, k = [], 1, 0, 0, 0
     t_start = time.perf_counter()
     try:
@@ -153,12 +154,7 @@ def _run(env, act, rows, teleop, keys: KeyQueue, headless: bool, steps: int | No
                 time.sleep(max(0.0, t_start + k * env.step_dt - time.perf_counter()))
     finally:
         if viewer is not None:
-            viewer.close()
-            # the viewer's thread tears down its GL context after close(): exiting before it has
-            # done so crashes the interpreter
-            deadline = time.perf_counter() + 5.0
-            while threading.active_count() > threads_before and time.perf_counter() < deadline:
-                time.sleep(0.01)
+            _close_viewer(viewer, threads_before)
     if record is not None:
         write_command_csv(record, np.arange(len(sent)) * env.step_dt, np.asarray(sent).reshape(-1, 16))
     return {"steps": k, "episodes": episodes, "falls": falls, "wall_s": round(time.perf_counter() - t_start, 2),
@@ -167,23 +163,108 @@ def _run(env, act, rows, teleop, keys: KeyQueue, headless: bool, steps: int | No
 
 def _show(viewer, model, data, env, command: np.ndarray) -> None:
     """Mirror the env's world into the viewer's data, with the markers."""
+    r = te.readout(env)
+    _mirror(viewer, model, data, r.qpos[0], command, r.hand_target_w[0], r.push_point_pos_w[0], r.spring_force_w[0])
+
+
+def _mirror(viewer, model, data, qpos: np.ndarray, command: np.ndarray, hand_target_w: np.ndarray,
+            point_pos_w: np.ndarray, force_w: np.ndarray) -> None:
+    """Show the robot at ``qpos`` in the viewer with the commanded hand targets, the impedance
+    targets (2, 3) and the spring forces (3, 3) at the push points (3, 3)."""
     import mujoco
 
-    r = te.readout(env)
-    data.qpos[:] = r.qpos[0]
+    data.qpos[:] = qpos
     mujoco.mj_forward(model, data)
-    hand_cmd = hand_targets_w(command[None], r.pelvis_pos_w, r.heading_yaw_rad)[0]
+    hand_cmd = hand_targets_w(command[None], qpos[None, 0:3], math_np.yaw_from_quat(qpos[None, 3:7]))[0]
     with viewer.lock():
         viewer.user_scn.ngeom = 0
-        draw_markers(viewer.user_scn, [("command", hand_cmd[0]), ("impedance", r.hand_target_w[0])],
-                     [("force", np.concatenate((r.push_point_pos_w[0], r.spring_force_w[0] * ARROW_M_PER_N), -1))])
+        draw_markers(viewer.user_scn, [("command", hand_cmd[0]), ("impedance", hand_target_w)],
+                     [("force", np.concatenate((point_pos_w, force_w * ARROW_M_PER_N), -1))])
     viewer.sync()
+
+
+def _open_viewer(keys: KeyQueue):
+    """The passive viewer on the G1 with its meshes: (viewer, model, data, threads before it)."""
+    import mujoco
+    import mujoco.viewer
+
+    from ceer_robots.g1 import G1Options, compile_g1
+
+    model = compile_g1(G1Options(visual=True))
+    data = mujoco.MjData(model)
+    threads_before = threading.active_count()
+    return mujoco.viewer.launch_passive(model, data, key_callback=keys.viewer_callback), model, data, threads_before
+
+
+def _close_viewer(viewer, threads_before: int) -> None:
+    viewer.close()
+    # the viewer's thread tears down its GL context after close(): exiting before it has done so
+    # crashes the interpreter
+    deadline = time.perf_counter() + 5.0
+    while threading.active_count() > threads_before and time.perf_counter() < deadline:
+        time.sleep(0.01)
+
+
+def _play_onnx(onnx: Path, motions: Path | None, commands: Path | None, keyboard: bool, pushes: str, seed: int,
+               headless: bool, steps: int | None, keys: KeyQueue, record: Path | None) -> dict:
+    """An exported student in the deployment loop (``ceer_rl.deploy``), episode after episode."""
+    from ceer_rl.deploy.commands import ClipCommands, FileCommands, TeleopCommands
+    from ceer_rl.deploy.sim2sim import COMMAND_PUSHES as DEPLOY_COMMAND_PUSHES
+    from ceer_rl.deploy.sim2sim import Disturbances, Sim2Sim
+
+    loop = Sim2Sim(onnx)
+    c, teleop = loop.contract, None
+    if motions is not None:
+        source = ClipCommands(Path(motions), loop.plant.model, c.command_root_horizon_s)
+    elif commands is not None:
+        source = FileCommands(Path(commands), c.policy_hz, loop.plant.stand_qpos)
+    else:
+        clip = standing_clip(np.full(2, loop.plant.stand_qpos[2]), "keyboard", 1.0)
+        teleop = KeyboardTeleop(commands_from_clip(clip)[0])
+        # the keys of step k are pressed as step k's command is read
+        source = TeleopCommands(teleop, c.policy_hz, loop.plant.stand_qpos,
+                                poll=lambda: [teleop.press(key) for key in keys.take(state["k"])])
+    if not isinstance(source, ClipCommands) and pushes not in DEPLOY_COMMAND_PUSHES:
+        raise ValueError(f"ceer-play with commands: --pushes {pushes}; expected {' or '.join(DEPLOY_COMMAND_PUSHES)}")
+    if steps is None and headless:
+        steps = int(round(source.duration_s * c.policy_hz))
+    viewer = model = data = None
+    if not headless:
+        viewer, model, data, threads_before = _open_viewer(keys)
+    sent, state = [], {"k": 0, "falls": 0, "episodes": 0}
+    t_start = time.perf_counter()
+
+    def on_step(ref, hand_target_w, force_w) -> bool:
+        sent.append(np.asarray(ref.command, dtype=float))
+        state["k"] += 1
+        if viewer is not None:
+            _mirror(viewer, model, data, loop.plant.data.qpos.copy(), ref.command, hand_target_w,
+                    loop.point_pos_w()[0], force_w)
+            time.sleep(max(0.0, t_start + state["k"] / c.policy_hz - time.perf_counter()))
+            if not viewer.is_running():
+                return False
+        return steps is None or state["k"] < steps
+
+    rng = np.random.default_rng(seed)
+    try:
+        while (steps is None or state["k"] < steps) and (viewer is None or viewer.is_running()):
+            trace = loop.episode(source, Disturbances.of(pushes), rng, on_step=on_step)
+            state["episodes"] += 1
+            state["falls"] += int(trace.fell)
+    finally:
+        if viewer is not None:
+            _close_viewer(viewer, threads_before)
+    if record is not None and sent:
+        write_command_csv(record, np.arange(len(sent)) / c.policy_hz, np.asarray(sent))
+    return {"steps": state["k"], "episodes": state["episodes"], "falls": state["falls"],
+            "wall_s": round(time.perf_counter() - t_start, 2), "recorded": None if record is None else str(record)}
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="ceer-play", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--policy", type=Path, required=True, help="a run or checkpoint folder, or a model_*.pt")
+    parser.add_argument("--policy", type=Path, required=True,
+                        help="a run or checkpoint folder, a model_*.pt, or an exported student (.onnx)")
     src = parser.add_mutually_exclusive_group(required=True)
     src.add_argument("--motions", type=Path, help="one clip (npz)")
     src.add_argument("--commands", type=Path, help="one command file (CSV), for a student")

@@ -7,7 +7,7 @@
   robot's localisation gives (here: the simulator's state). The same definitions as the envs'
   ``command_ee``, from the same functions.
 * :class:`FileCommands`: a command CSV (``ceer_envs.command``), row by row at the policy rate,
-  from a standing start.
+  from a standing start; :class:`TeleopCommands`: a teleoperation device's commands, live.
 
 Each gives, per policy step, a :class:`Reference`: the command and the targets the evaluation
 measures against (``ceer-eval tracking``'s definitions).
@@ -109,37 +109,72 @@ class ClipCommands:
                          pelvis_height_m=float(pos[0, 0, 2]), pelvis_quat_w=quat[0, 0], joint_pos_rad=fr.joint_pos[0])
 
 
-class FileCommands:
-    """A command file's rows at the policy rate, for a robot that starts standing at the origin."""
+class CommandStream:
+    """Commands for a robot that starts standing at the origin, judged against their own hand
+    targets (placed at the robot's pelvis: ``ceer_envs.command.hand_targets_w``) and, for a fall,
+    against the pelvis heights ``pelvis_height_m`` (one per policy step; the last holds after)."""
+
+    def __init__(self, name: str, policy_hz: int, stand_qpos: np.ndarray, pelvis_height_m: np.ndarray) -> None:
+        self.name, self.policy_hz, self.stand_qpos = name, policy_hz, stand_qpos
+        self.pelvis_height_m = np.asarray(pelvis_height_m, dtype=float)
+
+    def start_state(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.stand_qpos.copy(), np.zeros(len(self.stand_qpos) - 1)
+
+    def ended(self, t_s: float) -> bool:
+        return False
+
+    def command_at(self, k: int) -> np.ndarray:
+        """The command (16,) of policy step ``k``."""
+        raise NotImplementedError
+
+    def reference(self, t_s: float, pelvis_pos_w: np.ndarray, pelvis_quat_w: np.ndarray) -> Reference:
+        """The command of time ``t_s``; the torso has no reference (the springs do not push it)."""
+        k = int(round(t_s * self.policy_hz))
+        command = self.command_at(k)
+        hand_pos, hand_quat = hand_targets_w(command[None], pelvis_pos_w[None],
+                                             math_np.yaw_from_quat(pelvis_quat_w[None]))
+        stand_tilt = math_np.quat_mul(math_np.quat_from_yaw(math_np.yaw_from_quat(pelvis_quat_w[None])),
+                                      self.stand_qpos[None, 3:7])[0]
+        return Reference(command=command, point_ref_w=np.vstack((hand_pos[0], np.zeros(3))),
+                         point_ref_vel_w=np.zeros((3, 3)), hand_quat_w=hand_quat[0],
+                         pelvis_height_m=float(self.pelvis_height_m[min(k, len(self.pelvis_height_m) - 1)]),
+                         pelvis_quat_w=stand_tilt, joint_pos_rad=self.stand_qpos[7:].copy())
+
+
+class FileCommands(CommandStream):
+    """A command file's rows at the policy rate, from a standing start; it ends with its last row."""
 
     def __init__(self, path: Path, policy_hz: int, stand_qpos: np.ndarray) -> None:
         t, commands = read_command_csv(path)
         self.rows = resample_commands(t, commands, policy_hz)
         if len(self.rows) < 2:
             raise ValueError(f"--commands {path}: fewer than 2 rows 1/{policy_hz} s apart")
-        self.name = Path(path).stem
-        self.policy_hz = policy_hz
-        self.stand_qpos = stand_qpos
-        self.pelvis_height_m = standing_start_height_m(self.rows[:, 2], float(stand_qpos[2]), policy_hz)
+        super().__init__(Path(path).stem, policy_hz, stand_qpos,
+                         standing_start_height_m(self.rows[:, 2], float(stand_qpos[2]), policy_hz))
         self.duration_s = (len(self.rows) - 1) / policy_hz
-
-    def start_state(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.stand_qpos.copy(), np.zeros(len(self.stand_qpos) - 1)
 
     def ended(self, t_s: float) -> bool:
         return t_s >= self.duration_s
 
-    def reference(self, t_s: float, pelvis_pos_w: np.ndarray, pelvis_quat_w: np.ndarray,
-                  point_pos_w: np.ndarray | None = None) -> Reference:
-        """The row of time ``t_s``; the hands are judged against its targets placed at the robot's
-        pelvis (``ceer_envs.command.hand_targets_w``); the torso has no reference (its own point)."""
-        k = min(int(round(t_s * self.policy_hz)), len(self.rows) - 1)
-        command = self.rows[k]
-        hand_pos, hand_quat = hand_targets_w(command[None], pelvis_pos_w[None],
-                                             math_np.yaw_from_quat(pelvis_quat_w[None]))
-        torso = np.zeros(3) if point_pos_w is None else point_pos_w[2]
-        stand_tilt = math_np.quat_mul(math_np.quat_from_yaw(math_np.yaw_from_quat(pelvis_quat_w[None])),
-                                      self.stand_qpos[None, 3:7])[0]
-        return Reference(command=command, point_ref_w=np.vstack((hand_pos[0], torso)), point_ref_vel_w=np.zeros((3, 3)),
-                         hand_quat_w=hand_quat[0], pelvis_height_m=float(self.pelvis_height_m[k]),
-                         pelvis_quat_w=stand_tilt, joint_pos_rad=self.stand_qpos[7:].copy())
+    def command_at(self, k: int) -> np.ndarray:
+        return self.rows[min(k, len(self.rows) - 1)]
+
+
+class TeleopCommands(CommandStream):
+    """The commands of a teleoperation device (``ceer_rl.teleop.KeyboardTeleop``: ``command()``),
+    read at every policy step, from a standing start; it never ends. A fall is judged against the
+    commanded pelvis height."""
+
+    def __init__(self, device, policy_hz: int, stand_qpos: np.ndarray, name: str = "keyboard",
+                 poll=None) -> None:
+        """``poll()``: called before each reading (e.g. to hand the device the keys pressed)."""
+        super().__init__(name, policy_hz, stand_qpos, np.array([float(stand_qpos[2])]))
+        self.device, self.poll = device, poll
+
+    def command_at(self, k: int) -> np.ndarray:
+        if self.poll is not None:
+            self.poll()
+        command = np.asarray(self.device.command(), dtype=float)
+        self.pelvis_height_m = command[2:3]
+        return command

@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -50,7 +51,7 @@ from ceer_envs.tasks.track_eval import (
     UNSTABLE,
     hand_rot_errors_rad,
 )
-from ceer_rl.deploy.commands import ClipCommands, FileCommands, Reference
+from ceer_rl.deploy.commands import ClipCommands, CommandStream, FileCommands, Reference
 from ceer_rl.deploy.contract import StudentContract
 from ceer_rl.deploy.robot import DEFAULT_NOISE, NO_NOISE, PHYSICS_HZ, G1Plant, ProprioObserver, SensorNoise
 from ceer_rl.media import EpisodeMedia, MediaRequest, write_media
@@ -59,6 +60,8 @@ from ceer_rl.metrics import EpisodeTrace, markdown_table, summarize
 ROOT_COMMAND = [COLUMNS.index(c) for c in ("root_x", "root_y", "root_yaw")]
 COMMAND_PUSHES = ("off", "kicks")
 CLIP_END = "clip_end"
+STOPPED = "stopped"
+"""End reason of an episode its caller stopped (``ceer-play``'s viewer closed, its steps done)."""
 _UNSTABLE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
                       mujoco.mjtWarning.mjWARN_BADQACC)
 
@@ -123,10 +126,12 @@ class Sim2Sim:
         now = np.array([d.warning[w].number for w in _UNSTABLE_WARNINGS])
         return bool((now != warnings_before).any() or not np.isfinite(d.qpos).all() or not np.isfinite(d.qvel).all())
 
-    def episode(self, source: ClipCommands | FileCommands, disturbances: Disturbances,
-                rng: np.random.Generator, media: EpisodeMedia | None = None) -> EpisodeTrace:
+    def episode(self, source: ClipCommands | CommandStream, disturbances: Disturbances,
+                rng: np.random.Generator, media: EpisodeMedia | None = None,
+                on_step: Callable[[Reference, np.ndarray, np.ndarray], bool] | None = None) -> EpisodeTrace:
         """Play ``source`` from its start to its end or a fall; the trace ``ceer-eval`` keeps (and,
-        into ``media``, what a video and a plot of it need)."""
+        into ``media``, what a video and a plot of it need). ``on_step(reference, hand targets (2, 3),
+        spring forces (3, 3))`` after every policy step (a viewer's): False ends the episode (``stopped``)."""
         plant, d = self.plant, self.plant.data
         trace = EpisodeTrace(clip=source.name, dt=self.dt)
         plant.set_state(*source.start_state())
@@ -170,9 +175,12 @@ class Sim2Sim:
                 hand_command = hand_targets_w(ref.command[None], d.qpos[None, 0:3],
                                               math_np.yaw_from_quat(d.qpos[None, 3:7]))[0][0]
                 media.append(d.qpos, hand_command, x_imp[0, :2], self.point_pos_w()[0], force[0])
+            if on_step is not None and not on_step(ref, x_imp[0, :2], force[0]):
+                trace.end = STOPPED
+                return trace
             obs = self.observer.observe(plant.sense(self.noise, rng))
 
-    def _reference(self, source: ClipCommands | FileCommands, t: float) -> Reference:
+    def _reference(self, source: ClipCommands | CommandStream, t: float) -> Reference:
         q = self.plant.data.qpos
         return source.reference(t, q[0:3].copy(), q[3:7].copy())
 
