@@ -176,6 +176,12 @@ def test_sim2sim_refuses_bad_input_naming_what_is_wrong(student_onnx, tmp_path, 
     assert deploy_main(["sim2sim", "--onnx", str(student_onnx), "--commands", str(tmp_path / "nan.csv"),
                         "--pushes", "default", "--out", str(tmp_path / "out")]) == 1
     assert "a command file plays with off or kicks" in capsys.readouterr().err
+    for folder in ("a", "b"):  # two good files of one name: their results would mix
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "walk.csv").write_text(f"{header}\n0,{row}\n0.02,{row}\n")
+    assert deploy_main(["sim2sim", "--onnx", str(student_onnx), "--commands", str(tmp_path / "a" / "walk.csv"),
+                        str(tmp_path / "b" / "walk.csv"), "--pushes", "off", "--out", str(tmp_path / "out")]) == 1
+    assert "more than one file is named ['walk']" in capsys.readouterr().err
     assert not (tmp_path / "out" / "results.json").exists()
 
 

@@ -234,6 +234,11 @@ def sim2sim(onnx: Path, motions: list[Path] | None = None, commands: list[Path] 
         if not files:
             raise FileNotFoundError(f"--motions {[str(m) for m in motions]}: no .npz clips")
         sources = [ClipCommands(f, loop.plant.model, c.command_root_horizon_s) for f in files]
+    names = [s.name for s in sources]
+    twins = sorted({n for n in names if names.count(n) > 1})
+    if twins:
+        raise ValueError(f"--{'commands' if commands is not None else 'motions'}: more than one file is named "
+                         f"{twins} (the results are kept per name)")
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
     traces, recorded = [], [EpisodeMedia() for _ in range(episodes)] if media else None
