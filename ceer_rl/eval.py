@@ -65,7 +65,7 @@ from ceer_envs.tasks import track_eval as te
 from ceer_envs.tasks.track_eval import hand_rot_errors_rad
 from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of
 from ceer_rl.media import EpisodeMedia, MediaRequest, write_media
-from ceer_rl.metrics import EpisodeTrace, markdown_table, summarize
+from ceer_rl.metrics import EpisodeTrace, markdown_table, summarize_by_clip
 from ceer_rl.rsl_adapter import latest_checkpoint, load_policy
 
 TRACKING_TASKS = ("CEER/G1Track-v0", "CEER/G1EERoot-v0")
@@ -237,17 +237,9 @@ def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, see
                 tr.end = str(reason[w])
                 done_episodes += 1
                 continue
-            if r.kicked[w]:
-                tr.kick_frames.append(len(tr.ee_pos_err_m))
-            tr.force_xy_n.append(np.linalg.norm(r.spring_force_w[w, :, :2], axis=-1))
-            tr.ee_pos_w.append(r.hand_pos_w[w])
-            tr.ee_pos_err_m.append(pos_err[w])
-            tr.ee_rot_err_rad.append(rot_err[w])
-            tr.joint_err_rad.append(r.joint_pos_rad[w] - r.ref_joint_pos_rad[w])
-            tr.pelvis_height_off_m.append(float(pelvis_off_m[w]))
-            tr.root_pos_w.append(r.pelvis_pos_w[w])
-            tr.root_quat_w.append(r.pelvis_quat_w[w])
-            tr.root_command.append(command[w, ROOT_COMMAND].astype(float))
+            tr.record_frame(r.hand_pos_w[w], pos_err[w], rot_err[w], r.joint_pos_rad[w] - r.ref_joint_pos_rad[w],
+                            pelvis_off_m[w], r.pelvis_pos_w[w], r.pelvis_quat_w[w], command[w, ROOT_COMMAND],
+                            r.spring_force_w[w], bool(r.kicked[w]))
             if recorded is not None:
                 recorded[e].append(r.qpos[w], hand_command[w], hand_target[w], r.push_point_pos_w[w],
                                    r.spring_force_w[w])
@@ -255,10 +247,7 @@ def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, see
             break  # cannot happen: every live episode ends by its clip's end
     wall = time.perf_counter() - t0
     made = write_media(traces, recorded, media) if media else None
-    traces = [t for t in traces if t.ee_pos_err_m]
-    result = summarize(traces)
-    result["per_clip"] = {name: summarize([t for t in traces if t.clip == name])
-                          for name in dict.fromkeys(t.clip for t in traces)}
+    result = summarize_by_clip(traces)
     result.update({"policy": str(ckpt), "pushes": pushes, "seed": seed, "wall_s": round(wall, 1),
                    "motions": [str(m) for m in motions]})
     if made is not None:

@@ -69,6 +69,26 @@ class EpisodeTrace:
     fell: bool = False
     end: str = "clip_end"  # what ended the episode: clip_end or the failure termination's name
 
+    def record_frame(self, hand_pos_w: np.ndarray, hand_pos_err_m: np.ndarray, hand_rot_err_rad: np.ndarray,
+                     joint_err_rad: np.ndarray, pelvis_height_off_m: float, root_pos_w: np.ndarray,
+                     root_quat_w: np.ndarray, root_command: np.ndarray, spring_force_w: np.ndarray,
+                     kicked: bool) -> None:
+        """Append one policy step: the hands (2, 3) and their errors (2,), (2,); the joints' error
+        against the reference (29,); the pelvis's height off the reference's (m), its position (3,)
+        and orientation (4,); the command's root part (3,); the spring forces at the push points
+        (3, 3), world frame (N); whether the pelvis was kicked at this step."""
+        if kicked:
+            self.kick_frames.append(len(self.ee_pos_err_m))
+        self.force_xy_n.append(np.linalg.norm(np.asarray(spring_force_w)[:, :2], axis=-1))
+        self.ee_pos_w.append(np.array(hand_pos_w, dtype=float))
+        self.ee_pos_err_m.append(np.array(hand_pos_err_m, dtype=float))
+        self.ee_rot_err_rad.append(np.array(hand_rot_err_rad, dtype=float))
+        self.joint_err_rad.append(np.array(joint_err_rad, dtype=float))
+        self.pelvis_height_off_m.append(float(pelvis_height_off_m))
+        self.root_pos_w.append(np.array(root_pos_w, dtype=float))
+        self.root_quat_w.append(np.array(root_quat_w, dtype=float))
+        self.root_command.append(np.array(root_command, dtype=float))
+
     def root_errors(self) -> tuple[np.ndarray, np.ndarray]:
         """Per frame with a full horizon: the norm of the displacement error (m) and the yaw
         error (rad) of the pelvis against the root command of one horizon before. Shapes (F,), (F,)"""
@@ -149,6 +169,16 @@ def summarize(traces: list[EpisodeTrace]) -> dict:
         "falls_pelvis": {"below_reference": sum(off < 0 for off in pelvis_offs),
                          "above_reference": sum(off >= 0 for off in pelvis_offs)},
     }
+
+
+def summarize_by_clip(traces: list[EpisodeTrace]) -> dict:
+    """``summarize`` of the traces that recorded a frame, with ``per_clip``: the same per clip name
+    (in order of first appearance). An episode that ended at its first step has no frame to judge."""
+    traces = [t for t in traces if t.ee_pos_err_m]
+    result = summarize(traces)
+    result["per_clip"] = {name: summarize([t for t in traces if t.clip == name])
+                          for name in dict.fromkeys(t.clip for t in traces)}
+    return result
 
 
 def pool_results(results: list[dict]) -> dict:

@@ -47,6 +47,27 @@ def test_summary_pools_frames():
         summarize([])
 
 
+def test_record_frame_and_summary_by_clip():
+    from ceer_rl.metrics import summarize_by_clip
+
+    a, b, empty = EpisodeTrace("a", 0.02), EpisodeTrace("b", 0.02), EpisodeTrace("a", 0.02)
+    force = np.array([[3.0, 4.0, 9.0], [0.0, 0.0, 0.0], [0.0, 2.0, -1.0]])
+    for k in range(3):
+        a.record_frame(np.full((2, 3), k), [0.1, 0.1], [0.2, 0.4], np.full(29, 0.05), -0.01, [k, 0, 0.78],
+                       [1, 0, 0, 0], [0.5, 0.0, 0.1], force, kicked=k == 1)
+    b.record_frame(np.zeros((2, 3)), [0.3, 0.3], [0.0, 0.0], np.zeros(29), 0.0, [0, 0, 0.78], [1, 0, 0, 0],
+                   np.zeros(3), np.zeros((3, 3)), kicked=False)
+    np.testing.assert_allclose(a.force_xy_n[0], [5.0, 0.0, 2.0])  # horizontal norms: the 9 N and -1 N are z
+    assert a.kick_frames == [1] and len(a.ee_pos_err_m) == 3 and a.pelvis_height_off_m == [-0.01] * 3
+    r = summarize_by_clip([a, empty, b])  # the episode with no frame is left out
+    assert r["episodes"] == 2 and list(r["per_clip"]) == ["a", "b"]
+    assert r["per_clip"]["a"]["episodes"] == 1 and r["per_clip"]["a"]["ee_rot_err_rad"] == pytest.approx(0.3)
+    # frames 0.1 x 6 and 0.3 x 2: RMSE sqrt((6 * 0.01 + 2 * 0.09) / 8) = sqrt(0.03)
+    assert r["ee_pos_rmse_m"] == pytest.approx(np.sqrt(0.03))
+    with pytest.raises(ValueError):
+        summarize_by_clip([empty])
+
+
 def _fallen_trace(spring_n: float, kick_frame: int) -> EpisodeTrace:
     """100 frames of 20 ms, a fall at the end; the right hand pulled by ``spring_n`` in frames 80-89."""
     force = np.zeros((100, 3))

@@ -55,7 +55,7 @@ from ceer_rl.deploy.commands import ClipCommands, CommandStream, FileCommands, R
 from ceer_rl.deploy.contract import StudentContract
 from ceer_rl.deploy.robot import DEFAULT_NOISE, NO_NOISE, PHYSICS_HZ, G1Plant, ProprioObserver, SensorNoise
 from ceer_rl.media import EpisodeMedia, MediaRequest, write_media
-from ceer_rl.metrics import EpisodeTrace, markdown_table, summarize
+from ceer_rl.metrics import EpisodeTrace, markdown_table, summarize_by_clip
 
 ROOT_COMMAND = [COLUMNS.index(c) for c in ("root_x", "root_y", "root_yaw")]
 COMMAND_PUSHES = ("off", "kicks")
@@ -199,18 +199,10 @@ class Sim2Sim:
         d = self.plant.data
         hands = d.site_xpos[self.point_sites[:2]]
         hand_quat = d.xquat[self.hand_bodies]
-        if kicked:
-            trace.kick_frames.append(len(trace.ee_pos_err_m))
-        trace.force_xy_n.append(np.linalg.norm(force_w[:, :2], axis=-1))
-        trace.ee_pos_w.append(hands.copy())
-        trace.ee_pos_err_m.append(np.linalg.norm(hands - hand_target_w, axis=-1))
-        trace.ee_rot_err_rad.append(hand_rot_errors_rad(hand_quat, ref.hand_quat_w))
-        trace.joint_err_rad.append(d.qpos[self.plant.joint_qpos_adr] - ref.joint_pos_rad)
-        trace.pelvis_height_off_m.append(float(d.qpos[2] - ref.pelvis_height_m))
-        trace.root_pos_w.append(d.qpos[0:3].copy())
-        trace.root_quat_w.append(d.qpos[3:7].copy())
-        trace.root_command.append(ref.command[ROOT_COMMAND].astype(float))
-
+        trace.record_frame(hands, np.linalg.norm(hands - hand_target_w, axis=-1),
+                           hand_rot_errors_rad(hand_quat, ref.hand_quat_w),
+                           d.qpos[self.plant.joint_qpos_adr] - ref.joint_pos_rad, d.qpos[2] - ref.pelvis_height_m,
+                           d.qpos[0:3], d.qpos[3:7], ref.command[ROOT_COMMAND], force_w, kicked)
 
 def sim2sim(onnx: Path, motions: list[Path] | None = None, commands: list[Path] | None = None,
             pushes: str = "default", episodes: int = 20, seed: int = 0, physics_hz: int = PHYSICS_HZ,
@@ -248,10 +240,7 @@ def sim2sim(onnx: Path, motions: list[Path] | None = None, commands: list[Path] 
               f"{traces[-1].end}", file=sys.stderr, flush=True)
     wall = time.perf_counter() - t0
     made = write_media(traces, recorded, media) if media else None
-    traces = [t for t in traces if t.ee_pos_err_m]
-    result = summarize(traces)
-    result["per_clip"] = {name: summarize([t for t in traces if t.clip == name])
-                          for name in dict.fromkeys(t.clip for t in traces)}
+    result = summarize_by_clip(traces)
     result.update({"policy": str(onnx), "pushes": pushes, "seed": seed, "wall_s": round(wall, 1),
                    "motions": [str(m) for m in motions or []], "commands": [str(p) for p in commands or []],
                    "deploy": {"physics_hz": physics_hz, "policy_hz": c.policy_hz, "sensor_noise": asdict(noise),
