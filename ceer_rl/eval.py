@@ -10,6 +10,8 @@
                                                           (Table I: each run with and without pushes)
   ceer-eval estimators --policy STUDENT [--split held_out | --motions PATH...] [--pushes P] [--out DIR]
                                                           (f_q's and f_p's normalised errors on clips)
+  ceer-eval scorecard --policy STUDENT [--episodes-per-clip N] [--out DIR] [--benchmarks FILE] [--media DIR]
+                                                          (the student's acceptance numbers, ceer_rl.scorecard)
   ceer-eval bins --policy PATH [--top N] [--out DIR]       (where a run starts its episodes)
   ceer-eval pull --policy PATH --motions CLIP [--point torso|left_hand|right_hand] [--force-n F]
                  [--on-s T0] [--off-s T1] [--directions K] [--per-direction M] [--out DIR]
@@ -307,6 +309,14 @@ def main(argv: list[str] | None = None) -> int:
     es.add_argument("--seed", type=int, default=0)
     es.add_argument("--num-envs", type=int, default=16)
     es.add_argument("--out", type=Path, default=Path("eval_out"))
+    sc = sub.add_parser("scorecard", help="a student's acceptance numbers: unseen clips, root commands, sim2sim")
+    sc.add_argument("--policy", type=Path, required=True)
+    sc.add_argument("--episodes-per-clip", type=int, default=4)
+    sc.add_argument("--seed", type=int, default=0)
+    sc.add_argument("--num-envs", type=int, default=16)
+    sc.add_argument("--out", type=Path, default=Path("eval_out/scorecard"))
+    sc.add_argument("--benchmarks", type=Path, default=None, metavar="FILE", help="also write the report into FILE")
+    sc.add_argument("--media", type=Path, default=None, metavar="DIR", help="an MP4 and a plot of one episode here")
     b = sub.add_parser("bins", help="which clips a tracking run starts its episodes in (a checkpoint's adaptive bins)")
     b.add_argument("--policy", type=Path, required=True)
     b.add_argument("--top", type=int, default=10, help="clips listed, by share of episodes")
@@ -336,6 +346,17 @@ def main(argv: list[str] | None = None) -> int:
         return _report(lambda: estimator_errors(args.policy, args.motions or split_clips(args.split), args.pushes,
                                                 args.episodes, args.seed, args.num_envs),
                        format_estimators, args.out / "estimators.json")
+    if args.cmd == "scorecard":
+        from ceer_rl.scorecard import format_scorecard, scorecard, write_scorecard_benchmarks
+
+        def card():
+            result = scorecard(args.policy, args.out, args.episodes_per_clip, args.seed, args.num_envs,
+                               media_dir=args.media, command="ceer-eval " + " ".join(argv or sys.argv[1:]))
+            if args.benchmarks is not None:
+                write_scorecard_benchmarks(result, args.benchmarks)
+            return result
+
+        return _report(card, format_scorecard, None)
     if args.cmd == "table1":
         from ceer_rl.table1 import format_table1, table1
 
