@@ -315,6 +315,13 @@ def foot_height_deviation(env: CeerVectorEnv, max_m: float = 0.25) -> np.ndarray
     return np.any(np.abs(state.body_pos_w(env)[:, b, 2] - m.body_pos_target_w[:, b, 2]) > max_m, axis=1)
 
 
+def root_lag(env: CeerVectorEnv, max_m: float = 0.5, max_rad: float = 0.6) -> np.ndarray:
+    """The pelvis lags the root target by more than ``max_m`` horizontally or ``max_rad`` in
+    heading: it did not travel or turn with the clip."""
+    target = root_target_h(env)
+    return (np.linalg.norm(target[:, 0:2], axis=1) > max_m) | (np.abs(target[:, 2]) > max_rad)
+
+
 def ee_deviation(env: CeerVectorEnv, max_m: float = 0.4) -> np.ndarray:
     """A hand is farther than max_m from its impedance target."""
     f = env.components["forces"]

@@ -88,6 +88,9 @@ def make_track_cfg(cfg: TrackTaskCfg | None = None) -> EnvCfg:
     if te.tracking_error:
         terminations["foot_height"] = TerminationTerm(trk.foot_height_deviation, params={"max_m": te.foot_height_max_m})
         terminations["ee_deviation"] = TerminationTerm(trk.ee_deviation, params={"max_m": te.ee_deviation_max_m})
+        if te.root_lag:
+            terminations["root_lag"] = TerminationTerm(trk.root_lag, params={"max_m": te.root_lag_max_m,
+                                                                            "max_rad": te.root_lag_max_rad})
     metrics = {name: Term(fn) for name, fn in (("ee_error_m", trk.ee_error_m), ("anchor_error_m", trk.anchor_error_m),
                                                 ("joint_error_rad", trk.joint_error_rad),
                                                 ("external_force_n", trk.external_force_n))}

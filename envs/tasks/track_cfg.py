@@ -124,6 +124,12 @@ class TrackTerminationsCfg:
     """Also end when a foot or hand strays (training's early termination; evaluation turns it off)."""
     foot_height_max_m: float = 0.25
     ee_deviation_max_m: float = 0.4
+    root_lag: bool = False
+    """With ``tracking_error``: also end when the pelvis lags the root target (``task.motion``'s,
+    the clip placed where the episode started) by more than ``root_lag_max_m`` or ``root_lag_max_rad``,
+    so that a policy that does not travel and turn with its clips loses the rest of the episode."""
+    root_lag_max_m: float = 0.5
+    root_lag_max_rad: float = 0.6
 
 
 @dataclass
@@ -151,7 +157,9 @@ class TrackTaskCfg:
             raise ValueError(f"task.episode_length_s: {self.episode_length_s}; expected a positive length (s)")
         failures = self.motion.bin_failures
         if failures is not None:
-            allowed = [*FALL_TERMS, *(("foot_height", "ee_deviation") if self.terminations.tracking_error else ())]
+            te = self.terminations
+            allowed = [*FALL_TERMS, *(("foot_height", "ee_deviation") if te.tracking_error else ()),
+                       *(("root_lag",) if te.tracking_error and te.root_lag else ())]
             unknown = [k for k in failures if k not in allowed]
             if unknown:
                 raise ValueError(f"task.motion.bin_failures: {unknown} are not failure terminations of this task; "
