@@ -85,6 +85,9 @@ task:
     tracking_error: true
     foot_height_max_m: 0.25
     ee_deviation_max_m: 0.4
+    root_lag: false
+    root_lag_max_m: 0.5
+    root_lag_max_rad: 0.6
   randomization:
     enabled: true
     friction_scale:
