@@ -43,6 +43,17 @@ def test_no_force_has_no_spring_force_and_its_own_teacher():
         np.testing.assert_array_equal(env.components["forces"].force_w, 0.0)
 
 
+def test_the_no_force_teacher_goes_on_from_the_shipped_one_without_forces():
+    with initialize_config_module(config_module="ceer_conf", version_base=None):
+        ours = compose(config_name="config", overrides=["stage=teacher"])
+        no_force = compose(config_name="config", overrides=["stage=teacher", "ablation=no_force"])
+    assert ours.resume_from is None and ours.max_iterations == 17251 and ours.task.forces.enabled
+    assert no_force.resume_from == "checkpoints/teacher/model.pt" and no_force.max_iterations == 18251
+    assert not no_force.task.forces.enabled and no_force.run_dir == "runs/teacher/no_force"
+    student = _student("no_force")  # its student starts from that run, for the student's own budget
+    assert student.resume_from is None and student.max_iterations == _student("ours").max_iterations
+
+
 def test_e2e_imitates_nothing_and_starts_from_scratch():
     cfg = _student("e2e")
     assert cfg.init_from is None and list(cfg.schedule) == []

@@ -10,7 +10,10 @@ stage:
   name: teacher
   task: CEER/G1Track-v0
 run_name: ${ablation.name}   # runs/teacher/ours; ablation=no_force: runs/teacher/no_force (its student's teacher)
-max_iterations: 17251
+# An ablation's teacher may go on from the shipped one (ablation.teacher_resume_from) for more
+# iterations (ablation.teacher_iterations), at the recipe's last settings and the ablation's own.
+resume_from: ${oc.select:ablation.teacher_resume_from,null}
+max_iterations: ${oc.select:ablation.teacher_iterations,17251}
 ship:
   average_saves: 11   # the shipped file: the mean of the saves 16750, 16800, ..., 17250
   every: 50
