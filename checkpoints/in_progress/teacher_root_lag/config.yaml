@@ -15,6 +15,7 @@ task:
     bin_failures:
     - anchor_height
     - anchor_orientation
+    - root_lag
     root_leash_m: 1.0
     root_leash_rad: 0.8
   forces:
@@ -85,6 +86,9 @@ task:
     tracking_error: true
     foot_height_max_m: 0.25
     ee_deviation_max_m: 0.4
+    root_lag: true
+    root_lag_max_m: 0.5
+    root_lag_max_rad: 0.6
   randomization:
     enabled: true
     friction_scale:
@@ -158,9 +162,9 @@ env:
   sim_threads: 0
 seed: 0
 max_iterations: 17251
-run_name: root_target
+run_name: root_lag
 resume: true
-run_dir: runs/teacher/root_target
+run_dir: runs/teacher/root_lag
 resume_from: null
 init_from: null
 torch_threads: 1
