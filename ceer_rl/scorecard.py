@@ -24,6 +24,7 @@ between the ``bench:scorecard:student`` markers.
 
 from __future__ import annotations
 
+import functools
 import json
 import sys
 from collections.abc import Callable
@@ -127,18 +128,17 @@ def plan(unseen: list[Path], walking: list[Path], out: Path, episodes_per_clip: 
 
 
 def student_onnx(policy: Path, out: Path) -> Path:
-    """The student's ``policy.onnx`` (a shipped folder has it); otherwise exported into ``out``."""
+    """A shipped folder's ``policy.onnx`` (written with its ``model.pt`` by ``ceer_rl.ship``);
+    for a run's save, the save exported into ``out``."""
     from ceer_rl.eval import resolve_policy
     from ceer_rl.export import export_onnx
 
     ckpt, _ = resolve_policy(Path(policy))
     shipped = ckpt.parent / "policy.onnx"
-    if shipped.is_file() and shipped.stat().st_mtime >= ckpt.stat().st_mtime:
+    if ckpt.name == "model.pt" and shipped.is_file():
         return shipped
-    made = out / "policy.onnx"
-    if not made.is_file() or made.stat().st_mtime < ckpt.stat().st_mtime:
-        export_onnx(ckpt, made)
-    return made
+    export_onnx(ckpt, out / "policy.onnx")
+    return out / "policy.onnx"
 
 
 def run_evaluation(e: Evaluation, policy: Path, onnx: Callable[[], Path], num_envs: int) -> dict:
@@ -156,12 +156,8 @@ def run_evaluation(e: Evaluation, policy: Path, onnx: Callable[[], Path], num_en
 def run_all(evals: list[Evaluation], policy: Path, out: Path, num_envs: int,
             log: Callable[[str], None] = lambda s: print(s, file=sys.stderr, flush=True)) -> dict[str, dict]:
     """Every evaluation's result, from ``out/<name>.json`` where it holds the same evaluation."""
-    results, onnx_path = {}, []
-
-    def onnx() -> Path:
-        if not onnx_path:
-            onnx_path.append(student_onnx(policy, out))
-        return onnx_path[0]
+    results = {}
+    onnx = functools.cache(lambda: student_onnx(policy, out))  # exported once, when a sim2sim runs
 
     for i, e in enumerate(evals):
         path = out / f"{e.name}.json"

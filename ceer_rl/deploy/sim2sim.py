@@ -204,6 +204,7 @@ class Sim2Sim:
                            d.qpos[self.plant.joint_qpos_adr] - ref.joint_pos_rad, d.qpos[2] - ref.pelvis_height_m,
                            d.qpos[0:3], d.qpos[3:7], ref.command[ROOT_COMMAND], force_w, kicked)
 
+
 def sim2sim(onnx: Path, motions: list[Path] | None = None, commands: list[Path] | None = None,
             pushes: str = "default", episodes: int = 20, seed: int = 0, physics_hz: int = PHYSICS_HZ,
             sensor_noise: bool = True, media: MediaRequest | None = None) -> dict:
