@@ -17,12 +17,6 @@ and turns as the clip does. It is held on a leash: when the robot lags more than
 ``leash_m`` (horizontally) or ``leash_rad`` (heading) behind it, the clip's placement moves
 so that it is that far ahead and no farther. ``root_target_pos_w`` (N, 3; z: the reference
 height) and ``root_target_yaw`` (N,) hold it; :meth:`future_root_target` looks ahead.
-
-With a window (``window_s`` > 0) the clip is placed instead where the robot was ``window_s``
-ago: the root target is the robot's pelvis pose of then moved by the clip's own motion since,
-so it asks the robot to travel as the clip does over the window, and a lag older than the
-window is forgiven rather than caught up with. The episode's first ``window_s`` keep the
-start's placement.
 """
 
 from __future__ import annotations
@@ -100,18 +94,15 @@ class MotionReference(Component):
                  mirrored: bool = False, failure_terms: tuple[str, ...] | None = None,
                  uniform_ratio: float = DEFAULT_UNIFORM_RATIO, extra_motions: list[str] | None = None,
                  group_shares: dict[str, float] | None = None, leash_m: float = 1.0,
-                 leash_rad: float = 0.8, window_s: float = 0.0) -> None:
+                 leash_rad: float = 0.8) -> None:
         """``failure_terms``: the termination terms that count as an episode's failure for the
         adaptive bins (None: any failure termination); ``uniform_ratio``: the share of episodes
         started in a uniformly drawn bin; ``group_shares``: fixed shares of them for some clip
         folders; ``leash_m``, ``leash_rad``: the longest lag of the robot's pelvis behind the root
-        target (m, rad); ``window_s``: the root target's window (s; 0: placed once, at the start)."""
+        target (m, rad)."""
         if not (leash_m > 0 and leash_rad > 0):
             raise ValueError(f"task.motion.root_leash_m, root_leash_rad: {leash_m}, {leash_rad}; expected "
                              "positive lengths (m, rad)")
-        if not window_s >= 0:
-            raise ValueError(f"task.motion.root_window_s: {window_s}; expected a length of time >= 0 (s)")
-        self.window_steps = int(round(window_s / env.step_dt))
         self.leash_m, self.leash_rad = float(leash_m), float(leash_rad)
         self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored, uniform_ratio,
                                     extra_motions, group_shares)
@@ -132,9 +123,6 @@ class MotionReference(Component):
         self.placement = np.zeros((n, 3))
         """Each world's placement of its clip: (x, y, yaw) of the planar motion taking the clip's
         frame to the world's for the root target (zero at an episode's start)."""
-        self._anchors = np.zeros((self.window_steps + 1, n, 3))
-        """With a window: the placements that put the clip's pelvis on the robot's at each of the
-        last window_steps + 1 steps, oldest first (an episode's start zeroes its world's)."""
         self._refresh(env)
 
     # -- checkpoint state: the adaptive bins
@@ -170,7 +158,6 @@ class MotionReference(Component):
         self.times_s[ids] = times
         self.start_times_s[ids] = times
         self.placement[ids] = 0.0
-        self._anchors[:, ids] = 0.0
 
     def _failed(self, env: CeerVectorEnv, ids: np.ndarray) -> np.ndarray:
         if self.failure_terms is None:
@@ -218,15 +205,12 @@ class MotionReference(Component):
             targets = anchored_targets(env.sim.qpos, self.frame)
             (self.body_pos_target_w, self.body_quat_target_w,
              self.body_lin_vel_target_w, self.body_ang_vel_target_w) = targets
-            ref_pos, ref_yaw = self.frame.body_pos_w[:, 0], math_np.yaw_from_quat(self.frame.body_quat_w[:, 0])
-            robot_xy, robot_yaw = env.sim.qpos[:, 0:2], math_np.yaw_from_quat(env.sim.qpos[:, 3:7])
-            if self.window_steps:  # a world's start zeroed its row: its start's placement for window_steps
-                self._anchors = np.roll(self._anchors, -1, axis=0)
-                self._anchors[-1] = anchor_placement(ref_pos, ref_yaw, robot_xy, robot_yaw)
-                self.placement = self._anchors[0].copy()
-            self.placement = leashed_placement(self.placement, ref_pos, ref_yaw, robot_xy, robot_yaw,
+            self.placement = leashed_placement(self.placement, self.frame.body_pos_w[:, 0],
+                                               math_np.yaw_from_quat(self.frame.body_quat_w[:, 0]),
+                                               env.sim.qpos[:, 0:2], math_np.yaw_from_quat(env.sim.qpos[:, 3:7]),
                                                self.leash_m, self.leash_rad)
-            self.root_target_pos_w, self.root_target_yaw = place_planar(self.placement, ref_pos, ref_yaw)
+            self.root_target_pos_w, self.root_target_yaw = place_planar(
+                self.placement, self.frame.body_pos_w[:, 0], math_np.yaw_from_quat(self.frame.body_quat_w[:, 0]))
             return
         fr = self.library.frame(self.clip_ids[ids], self.times_s[ids])
         for f in dataclasses.fields(fr):
@@ -264,17 +248,6 @@ def place_planar(placement: np.ndarray, pos: np.ndarray, yaw: np.ndarray) -> tup
     return out, math_np.wrap_angle(yaw + placement[:, 2])
 
 
-def anchor_placement(ref_pos: np.ndarray, ref_yaw: np.ndarray, robot_xy: np.ndarray,
-                     robot_yaw: np.ndarray) -> np.ndarray:
-    """The placement (n, 3: x, y, yaw) that puts the clip-frame pelvis poses (``ref_pos`` (n, 3),
-    ``ref_yaw``) on the robot's (``robot_xy`` (n, 2), ``robot_yaw``): place_planar's inverse."""
-    yaw = math_np.wrap_angle(robot_yaw - ref_yaw)
-    c, s = np.cos(yaw), np.sin(yaw)
-    x = robot_xy[:, 0] - (c * ref_pos[:, 0] - s * ref_pos[:, 1])
-    y = robot_xy[:, 1] - (s * ref_pos[:, 0] + c * ref_pos[:, 1])
-    return np.stack((x, y, yaw), axis=1)
-
-
 def leashed_placement(placement: np.ndarray, ref_pos: np.ndarray, ref_yaw: np.ndarray, robot_xy: np.ndarray,
                       robot_yaw: np.ndarray, leash_m: float, leash_rad: float) -> np.ndarray:
     """``placement`` changed as little as keeps the placed reference pelvis within ``leash_m``
@@ -304,5 +277,4 @@ def make_motion_reference(cfg: MotionCfg):
         skip_categories=tuple(cfg.skip_categories), mirrored=cfg.mirrored,
         failure_terms=None if cfg.bin_failures is None else tuple(cfg.bin_failures),
         uniform_ratio=cfg.bin_uniform_ratio, extra_motions=cfg.extra_motions,
-        group_shares=dict(cfg.bin_group_shares) or None, leash_m=cfg.root_leash_m, leash_rad=cfg.root_leash_rad,
-        window_s=cfg.root_window_s)
+        group_shares=dict(cfg.bin_group_shares) or None, leash_m=cfg.root_leash_m, leash_rad=cfg.root_leash_rad)

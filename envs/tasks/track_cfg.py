@@ -57,9 +57,6 @@ class MotionCfg:
     ahead of the robot's pelvis horizontally (m); beyond, the clip's placement is dragged along."""
     root_leash_rad: float = 0.8
     """The same for heading (rad)."""
-    root_window_s: float = 0.0
-    """0: the root target is the clip placed where the episode started; > 0: placed where the
-    robot was this long ago, so it asks for the clip's travel over that window (s)."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.bin_uniform_ratio <= 1.0:
@@ -67,8 +64,6 @@ class MotionCfg:
         if not (self.root_leash_m > 0 and self.root_leash_rad > 0):
             raise ValueError(f"task.motion.root_leash_m, root_leash_rad: {self.root_leash_m}, {self.root_leash_rad}; "
                              "expected positive lengths (m, rad)")
-        if not self.root_window_s >= 0:
-            raise ValueError(f"task.motion.root_window_s: {self.root_window_s}; expected a length of time >= 0 (s)")
         if not self.bin_s > 0:
             raise ValueError(f"task.motion.bin_s: {self.bin_s}; expected a positive length (s)")
 
