@@ -8,7 +8,9 @@ Per recorded episode ``i`` of clip ``C``:
 * ``DIR/<i>_<C>.mp4``: that trajectory rendered offscreen, 25 fps;
 * ``PLOTS/<i>_<C>.png``: the hands' position error over time, the commanded against the achieved
   paths of the hands and of the root (top view), the root's displacement over the command's 1 s
-  horizon against the command's (x, y and yaw), and the spring forces, with the kicks marked.
+  horizon against the command's (x, y and yaw), and the spring forces, with the kicks marked;
+  below, the posture: the pelvis's height against the reference's, and the hips', knees' and
+  waist's pitch against the reference's (``POSTURE_JOINTS``), where a crouch shows.
 """
 
 from __future__ import annotations
@@ -26,6 +28,11 @@ from ceer_envs.command import horizon_frames, root_motion_h
 from ceer_envs.mdp.forces import POINT_NAMES
 from ceer_envs.render import ARROW_M_PER_N, render_mp4_subprocess, save_trajectory
 from ceer_rl.metrics import EpisodeTrace
+from ceer_robots.g1 import JOINT_NAMES
+
+POSTURE_JOINTS = ("left_hip_pitch_joint", "right_hip_pitch_joint", "left_knee_joint", "right_knee_joint",
+                  "waist_pitch_joint")
+"""The joints of the plots' posture panel (achieved minus reference)."""
 
 
 @dataclass
@@ -89,6 +96,12 @@ def commanded_root_path(trace: EpisodeTrace) -> np.ndarray:
     return (pos + math_np.quat_rotate(heading, step))[:, 0:2]
 
 
+def joint_errors_rad(trace: EpisodeTrace, joints: tuple[str, ...] = POSTURE_JOINTS) -> np.ndarray:
+    """Per frame, achieved minus reference position of ``joints`` (rad). Shape: (F, len(joints))"""
+    cols = [JOINT_NAMES.index(j) for j in joints]
+    return np.asarray(trace.joint_err_rad, dtype=float).reshape(-1, len(JOINT_NAMES))[:, cols]
+
+
 def write_plot(trace: EpisodeTrace, media: EpisodeMedia, out_dir: Path, index: int) -> Path:
     """The episode's PNG (see the module docstring) in ``out_dir``, written atomically."""
     import matplotlib
@@ -102,7 +115,7 @@ def write_plot(trace: EpisodeTrace, media: EpisodeMedia, out_dir: Path, index: i
     hands, targets = np.asarray(trace.ee_pos_w), np.asarray(media.hand_target_w)
     pelvis = np.asarray(trace.root_pos_w)
     t_root, achieved, commanded = root_displacements(trace)
-    fig, ax = plt.subplots(2, 3, figsize=(15, 8.5))
+    fig, ax = plt.subplots(3, 3, figsize=(15, 12.5))
     ax[0, 0].plot(t, err[:, 0], label="left hand")
     ax[0, 0].plot(t, err[:, 1], label="right hand")
     ax[0, 0].set(title="EE position error", xlabel="t (s)", ylabel="m")
@@ -129,6 +142,13 @@ def write_plot(trace: EpisodeTrace, media: EpisodeMedia, out_dir: Path, index: i
     for f in trace.kick_frames:
         ax[1, 2].axvline((f + 1) * trace.dt, color="k", lw=0.8, ls=":")
     ax[1, 2].set(title="spring forces, horizontal (dotted: kicks)", xlabel="t (s)", ylabel="N")
+    ax[2, 0].plot(t, trace.pelvis_height_off_m, label="pelvis - reference")
+    ax[2, 0].set(title="pelvis height against the reference's", xlabel="t (s)", ylabel="m")
+    posture = joint_errors_rad(trace)
+    for k, name in enumerate(POSTURE_JOINTS):
+        ax[2, 1].plot(t, posture[:, k], label=name.removesuffix("_joint"))
+    ax[2, 1].set(title="posture: joint minus reference", xlabel="t (s)", ylabel="rad")
+    ax[2, 2].axis("off")
     for a in ax.ravel():
         a.grid(alpha=0.3)
         if a.get_legend_handles_labels()[0]:

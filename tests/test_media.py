@@ -51,6 +51,21 @@ def test_root_motion_and_commanded_path_of_a_robot_walking_at_1_m_per_s():
     np.testing.assert_allclose(path[:, 1], 0.02 * np.arange(50) + 1.0)
 
 
+def test_the_posture_panel_reads_the_named_joints_errors():
+    """Frames whose joint errors are the joint's index / 100: the hips, knees and waist pitch are
+    read from their columns of JOINT_NAMES."""
+    from ceer_rl.media import POSTURE_JOINTS, joint_errors_rad
+    from ceer_robots.g1 import JOINT_NAMES
+
+    t = EpisodeTrace(clip="c", dt=0.02)
+    for _ in range(3):
+        t.joint_err_rad.append(np.arange(len(JOINT_NAMES)) / 100.0)
+    got = joint_errors_rad(t)
+    assert got.shape == (3, len(POSTURE_JOINTS))
+    np.testing.assert_allclose(got[0], [0.00, 0.06, 0.03, 0.09, 0.14])  # hip pitch 0, 6; knees 3, 9; waist pitch 14
+    assert [JOINT_NAMES[i] for i in (0, 6, 3, 9, 14)] == list(POSTURE_JOINTS)
+
+
 @pytest.mark.skipif(not HAS_RENDERING, reason="needs libosmesa6 and ffmpeg (installed by .ci/run and make test)")
 def test_eval_writes_a_valid_mp4_and_a_plot_per_episode(tmp_path):
     from ceer_envs.motion import G1Kinematics, save_motion
