@@ -50,8 +50,18 @@ def test_the_no_force_teacher_goes_on_from_the_shipped_one_without_forces():
     assert ours.resume_from is None and ours.max_iterations == 17251 and ours.task.forces.enabled
     assert no_force.resume_from == "checkpoints/teacher/model.pt" and no_force.max_iterations == 18251
     assert not no_force.task.forces.enabled and no_force.run_dir == "runs/teacher/no_force"
-    student = _student("no_force")  # its student starts from that run, for the student's own budget
-    assert student.resume_from is None and student.max_iterations == _student("ours").max_iterations
+    student = _student("no_force")  # its student starts from that run, on Table I's budget
+    assert student.resume_from is None and student.init_from == "runs/teacher/no_force"
+
+
+def test_the_ablations_train_on_their_stated_budgets():
+    ours = _student("ours")
+    assert ours.max_iterations == 3000 and [p.start for p in ours.schedule] == [0, 1500]
+    for name in ("no_fq", "no_force"):
+        cfg = _student(name)
+        assert cfg.max_iterations == 1000 and [p.start for p in cfg.schedule] == [0, 500], name
+    e2e = _student("e2e")
+    assert e2e.max_iterations == 1000 and list(e2e.schedule) == []
 
 
 def test_e2e_imitates_nothing_and_starts_from_scratch():

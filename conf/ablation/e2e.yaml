@@ -9,8 +9,8 @@ defaults:
 ablation:
   name: e2e
   teacher: null           # from scratch
+  student_iterations: 1000   # Table I's shorter, stated budget
 schedule: []
-max_iterations: 3000
 task:
   observations: {ref_root: true}
   terminations: {tracking_error: false}

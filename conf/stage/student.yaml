@@ -13,11 +13,11 @@ stage:
   task: CEER/G1EERoot-v0
 init_from: ${ablation.teacher}   # ablation=ours: checkpoints/teacher/model.pt
 run_name: ${ablation.name}-seed${seed}
-max_iterations: 3000
+max_iterations: ${oc.select:ablation.student_iterations,3000}   # Table I's ablations: a shorter, stated budget
 
 schedule:
   - start: 0          # stage 1: imitation of the teacher (DAgger) + estimators + the critic's returns
     set:
       algo: {algorithm: {imitation: true, learning_rate: 3.0e-4}}
-  - start: 1500       # stage 2: PPO fine-tuning + estimators, at the config's rate
+  - start: ${oc.select:ablation.student_stage2_from,1500}   # stage 2: PPO fine-tuning + estimators, at the config's rate
     set: {}
