@@ -5,7 +5,8 @@ The student plays each clip from its start (the tracking evaluation's variant an
 the true group, in the teacher's normalised units (the normaliser the teacher's policy reads them
 through, so 1.0 is the spread of a group over the teacher's training): ``normalised_mse`` per
 group (f_q: ``ref_joints``, f_p: ``privileged``), with ``mean_baseline_mse``, the error of always
-answering the teacher's training mean, beside it. Worlds the estimators were not trained on: the
+answering the teacher's training mean, beside it, and the same two per observation term of the
+group (``terms``: which parts of a group an estimator cannot rebuild). Worlds the estimators were not trained on: the
 held-out clips, or any others.
 """
 
@@ -36,8 +37,12 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
         spans[g] = slice(start, start + student.teacher_dims[g])
         start += student.teacher_dims[g]
     estimated_groups = [g for g in TEACHER_GROUPS if g in student.estimators]
+    layout = env.observation_layout()
+    terms = {g: {t["term"]: slice(t["start"], t["stop"]) for t in layout[g]} for g in estimated_groups}
     sums = {g: 0.0 for g in estimated_groups}
     base = {g: 0.0 for g in estimated_groups}
+    term_sums = {g: dict.fromkeys(terms[g], 0.0) for g in estimated_groups}
+    term_base = {g: dict.fromkeys(terms[g], 0.0) for g in estimated_groups}
     frames = 0
     finished_episodes = 0
     while finished_episodes < episodes:
@@ -51,9 +56,13 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
             true = student.obs_normalizer(student.true_teacher_input(obs)).numpy()
             actions = student.action_mean(x).numpy()
         for g in estimated_groups:
-            err = (estimated[:, spans[g]] - true[:, spans[g]]) ** 2
-            sums[g] += float(err.mean(axis=1)[live].sum())
-            base[g] += float((true[:, spans[g]] ** 2).mean(axis=1)[live].sum())
+            err = (estimated[:, spans[g]] - true[:, spans[g]])[live] ** 2
+            sq = true[:, spans[g]][live] ** 2
+            sums[g] += float(err.mean(axis=1).sum())
+            base[g] += float(sq.mean(axis=1).sum())
+            for t, sl in terms[g].items():
+                term_sums[g][t] += float(err[:, sl].mean(axis=1).sum())
+                term_base[g][t] += float(sq[:, sl].mean(axis=1).sum())
         frames += int(live.sum())
         env.step_inplace(actions)
         finished_episodes += int((te.episode_ended(env) & live).sum())
@@ -63,7 +72,9 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
         raise ValueError("estimator_errors: no frames played")
     return {"policy": str(policy), "motions": [str(m) for m in motions], "pushes": pushes, "seed": seed,
             "episodes": episodes, "frames": frames,
-            "groups": {g: {"normalised_mse": sums[g] / frames, "mean_baseline_mse": base[g] / frames}
+            "groups": {g: {"normalised_mse": sums[g] / frames, "mean_baseline_mse": base[g] / frames,
+                           "terms": {t: {"normalised_mse": term_sums[g][t] / frames,
+                                         "mean_baseline_mse": term_base[g][t] / frames} for t in terms[g]}}
                        for g in estimated_groups}}
 
 
@@ -72,6 +83,10 @@ def format_estimators(result: dict) -> str:
     who = {"ref_joints": "f_q", "privileged": "f_p"}
     for g, r in result["groups"].items():
         lines.append(f"| {who.get(g, g)} | {g} | {r['normalised_mse']:.4f} | {r['mean_baseline_mse']:.4f} |")
+    for g, r in result["groups"].items():
+        lines += ["", f"{who.get(g, g)} ({g}) by term:", "", "| term | normalised MSE | always the mean |",
+                  "|---|---:|---:|"]
+        lines += [f"| {t} | {v['normalised_mse']:.4f} | {v['mean_baseline_mse']:.4f} |" for t, v in r["terms"].items()]
     lines.append("")
     lines.append(f"{result['frames']:,} frames of {result['episodes']} episodes, pushes {result['pushes']}, "
                  f"seed {result['seed']}")

@@ -173,6 +173,15 @@ def test_two_stage_training_from_the_teacher_resumes_in_its_stage(tmp_path):
     errors = estimator_errors(run, [clip], pushes="off", episodes=1, seed=0, num_envs=1)
     assert set(errors["groups"]) == {"ref_joints", "privileged"} and errors["frames"] > 0
     assert all(0 < g["normalised_mse"] < 1e3 and g["mean_baseline_mse"] > 0 for g in errors["groups"].values())
+    from ceer_rl.eval import load_tracking_run, make_eval_env
+
+    layout = make_eval_env(load_tracking_run(run)[1], [clip], "off", 1, 0).observation_layout()
+    for g, r in errors["groups"].items():  # the terms split the group: their width-weighted mean is the group's
+        widths = {t["term"]: t["stop"] - t["start"] for t in layout[g]}
+        assert list(r["terms"]) == list(widths)
+        for key in ("normalised_mse", "mean_baseline_mse"):
+            pooled = sum(r["terms"][t][key] * w for t, w in widths.items()) / sum(widths.values())
+            assert pooled == pytest.approx(r[key], rel=1e-6)
     with pytest.raises(ValueError, match="a command file plays with off or kicks"):
         evaluate_tracking(run, commands=[csv_path], pushes="default", episodes=1)
     with pytest.raises(ValueError, match="reads .*ref_joints.*a student"):
