@@ -11,7 +11,8 @@ checkpoint the run was resumed from, whose curve and wall time come first.
 
 A student (``stage=student``) ships with its ONNX file (``ceer-export onnx``: ``OUT/policy.onnx``)
 and without its optimizer state, so that the folder stays within ``STUDENT_MAX_BYTES``; training
-from it starts a fresh optimizer.
+from it starts a fresh optimizer. ``--scorecard OUT/scorecard.json`` (``ceer-eval scorecard`` on the
+shipped folder, then ship again with it): the card gives its checks and links its video and plot.
 """
 
 from __future__ import annotations
@@ -99,6 +100,27 @@ def read_curve_csv(path: Path) -> list[dict]:
         except (KeyError, TypeError, ValueError):
             raise ValueError(f"{path}: row {k}: expected numbers in the columns {', '.join(CURVE_FIELDS)}") from None
     return out
+
+
+def read_scorecard(path: Path, out: Path) -> dict:
+    """A ``ceer-eval scorecard`` result for the card: its checks, and its media as links relative to ``out``."""
+    try:
+        sc = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path}: cannot read a scorecard.json ({e})") from e
+    if not isinstance(sc, dict) or not isinstance(sc.get("checks"), list) or not isinstance(sc.get("passed"), bool):
+        raise ValueError(f"{path}: expected a scorecard.json written by ceer-eval scorecard (fields 'checks', "
+                         "'passed')")
+    for k, c in enumerate(sc["checks"]):
+        if not isinstance(c, dict) or not {"check", "value", "bound", "ok"} <= set(c):
+            raise ValueError(f"{path}: checks[{k}]: expected the fields check, value, bound, ok")
+    media = []
+    for f in (sc.get("media") or {}).get("files", []):
+        if not Path(f).is_file():
+            raise ValueError(f"{path}: media file {f} does not exist (run ceer-eval scorecard --media again)")
+        media.append(os.path.relpath(Path(f).resolve(), Path(out).resolve()))
+    return {"file": str(path), "command": sc.get("command", "ceer-eval scorecard"), "passed": sc["passed"],
+            "checks": sc["checks"], "media": media}
 
 
 def learning_curve(run: Path, iterations: int, steps_per_it: int, prior: dict | None, every: int = 50) -> tuple[
@@ -223,11 +245,21 @@ def card_markdown(card: dict) -> str:
                   "|---|---:|---:|---|---:|---:|---:|---:|---:|"]
         lines += [_eval_row(c, r) for c, r in pooled["per_clip"].items()]
         lines.append(_eval_row("**all**", pooled))
+    if card.get("scorecard"):
+        sc = card["scorecard"]
+        lines += ["", "## Acceptance", "", f"`{sc['command']}` ({'all pass' if sc['passed'] else 'not all pass'}; "
+                  "the evaluations' numbers are in BENCHMARKS.md):", "", "| check | value | bound | |",
+                  "|---|---:|---:|---|"]
+        lines += [f"| {c['check']} | {c['value']:.4g} | {c['bound']:g} | {'pass' if c['ok'] else 'FAIL'} |"
+                  for c in sc["checks"]]
+        if sc["media"]:
+            lines += ["", "Media (one episode under the default pushes): "
+                      + ", ".join(f"[{Path(m).name}]({m})" for m in sc["media"]) + "."]
     return "\n".join(lines) + "\n"
 
 
 def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = None,
-         eval_command: str | None = None) -> dict:
+         eval_command: str | None = None, scorecard: Path | None = None) -> dict:
     """Ship the run's checkpoint (see the module docstring); returns the card."""
     run, out = Path(run), Path(out)
     cfg = load_run_config(run / "config.yaml")
@@ -238,6 +270,7 @@ def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = Non
     steps_per_it = int(cfg.env.num_envs) * int(cfg.algo.num_steps_per_env)
     curve, wall = learning_curve(run, iterations, steps_per_it, prior)
     results = [json.loads(Path(e).read_text()) for e in evals]
+    acceptance = read_scorecard(scorecard, out) if scorecard is not None else None
     its = averaged_from(state)
     card = {
         "stage": cfg.stage.name, "iterations": iterations, "env_steps": iterations * steps_per_it,
@@ -251,6 +284,8 @@ def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = Non
                      f"{cfg.get('run_dir') or run} --out {out}",
         "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
     }
+    if acceptance:
+        card["scorecard"] = acceptance
     student = cfg.stage.name == "student"
     if student:
         state = {k: v for k, v in state.items() if k != "optimizer_state_dict"}
@@ -291,9 +326,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--parent-card", type=Path,
                         help="card.json of the shipped checkpoint the run was resumed from (its curve and wall "
                              "time come first)")
+    parser.add_argument("--scorecard", type=Path,
+                        help="scorecard.json of ceer-eval scorecard on this folder (the card gives its checks "
+                             "and links its media)")
     args = parser.parse_args(argv)
     try:
-        card = ship(args.run, args.out, args.eval, args.parent_card, args.eval_command)
+        card = ship(args.run, args.out, args.eval, args.parent_card, args.eval_command, args.scorecard)
     except (ValueError, FileNotFoundError) as e:
         parser.exit(2, f"ship: {e}\n")
     print(f"shipped {card['shipped_from']} -> {args.out} ({card['iterations']} iterations)")

@@ -87,6 +87,25 @@ def test_scorecard_runs_every_evaluation_resumes_and_writes_benchmarks(student_d
     run_all(plan([reach], [walk], out, 1, 1)[:1], student_dir, out, 2, log=log.append)  # another seed: runs again
     assert "done before" not in log[0]
 
+    # the shipped card gives the checks and links the media, relative to its folder
+    from ceer_rl.ship import ship
+
+    shipped = tmp_path / "shipped"
+    carded = ship(student_dir, shipped, [], scorecard=out / "scorecard.json")
+    text = (shipped / "CARD.md").read_text()
+    assert "## Acceptance" in text and carded["scorecard"]["passed"] == card["passed"]
+    assert all(f"| {c['check']} |" in text for c in card["checks"])
+    for link in carded["scorecard"]["media"]:
+        assert f"]({link})" in text and (shipped / link).resolve().is_file()
+    bad = tmp_path / "bad_scorecard.json"
+    bad.write_text(json.dumps({"checks": [{"check": "x"}], "passed": True}))
+    with pytest.raises(ValueError, match=r"bad_scorecard.json: checks\[0\]: expected the fields"):
+        ship(student_dir, tmp_path / "not_shipped", [], scorecard=bad)
+    assert not (tmp_path / "not_shipped" / "model.pt").exists()
+    bad.write_text(json.dumps({"checks": [], "passed": True, "media": {"files": [str(tmp_path / "gone.mp4")]}}))
+    with pytest.raises(ValueError, match="gone.mp4 does not exist"):
+        ship(student_dir, tmp_path / "not_shipped", [], scorecard=bad)
+
     bench = tmp_path / "BENCHMARKS.md"
     bench.write_text("# Benchmarks\n\nkept\n")
     write_scorecard_benchmarks(card, bench)
