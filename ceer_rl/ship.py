@@ -102,6 +102,21 @@ def read_curve_csv(path: Path) -> list[dict]:
     return out
 
 
+def read_results(path: Path) -> dict:
+    """A ``ceer-eval tracking`` results.json, or one evaluation of ``ceer-eval scorecard``
+    (``OUT/<name>.json``: ``{"evaluation": ..., "result": results}``)."""
+    try:
+        r = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path}: cannot read a results.json ({e})") from e
+    if isinstance(r, dict) and set(r) >= {"evaluation", "result"}:
+        r = r["result"]
+    if not isinstance(r, dict) or "per_clip" not in r or "episodes" not in r:
+        raise ValueError(f"{path}: expected the results.json of ceer-eval tracking (fields 'episodes', 'per_clip') "
+                         "or a scorecard evaluation's file")
+    return r
+
+
 def read_scorecard(path: Path, out: Path) -> dict:
     """A ``ceer-eval scorecard`` result for the card: its checks, and its media as links relative to ``out``."""
     try:
@@ -269,7 +284,7 @@ def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = Non
     iterations = checkpoint_iteration(state) + 1
     steps_per_it = int(cfg.env.num_envs) * int(cfg.algo.num_steps_per_env)
     curve, wall = learning_curve(run, iterations, steps_per_it, prior)
-    results = [json.loads(Path(e).read_text()) for e in evals]
+    results = [read_results(e) for e in evals]
     acceptance = read_scorecard(scorecard, out) if scorecard is not None else None
     its = averaged_from(state)
     card = {
@@ -321,7 +336,8 @@ def main(argv: list[str] | None = None) -> None:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--run", type=Path, required=True)
     parser.add_argument("--out", type=Path, required=True)
-    parser.add_argument("--eval", type=Path, nargs="*", default=[], help="results.json files of ceer-eval")
+    parser.add_argument("--eval", type=Path, nargs="*", default=[],
+                        help="results.json files of ceer-eval tracking, or a scorecard's evaluation files")
     parser.add_argument("--eval-command", help="the ceer-eval command the results came from (for the card)")
     parser.add_argument("--parent-card", type=Path,
                         help="card.json of the shipped checkpoint the run was resumed from (its curve and wall "

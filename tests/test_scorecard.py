@@ -91,7 +91,8 @@ def test_scorecard_runs_every_evaluation_resumes_and_writes_benchmarks(student_d
     from ceer_rl.ship import ship
 
     shipped = tmp_path / "shipped"
-    carded = ship(student_dir, shipped, [], scorecard=out / "scorecard.json")
+    carded = ship(student_dir, shipped, [out / "unseen-off.json"], scorecard=out / "scorecard.json")
+    assert carded["pooled_eval"]["episodes"] == card["results"]["unseen-off"]["episodes"]  # a scorecard evaluation
     text = (shipped / "CARD.md").read_text()
     assert "## Acceptance" in text and carded["scorecard"]["passed"] == card["passed"]
     assert all(f"| {c['check']} |" in text for c in card["checks"])

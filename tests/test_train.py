@@ -81,7 +81,7 @@ def test_train_then_resume(tmp_path):
     assert [r for r in carded["curve"] if r["iteration"] < 4] == [r for r in parent_curve if r["iteration"] < 4]
     bad = tmp_path / "bad.json"
     bad.write_text("{}")  # not a ceer-eval result: shipping fails and writes nothing
-    with pytest.raises(KeyError):
+    with pytest.raises(ValueError, match=r"bad.json: expected the results.json of ceer-eval tracking"):
         ship(other, tmp_path / "bad_card", [bad])
     assert not (tmp_path / "bad_card").exists()
     bad_card = tmp_path / "bad_card.json"
