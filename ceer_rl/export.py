@@ -8,7 +8,8 @@ contract: joint names in action order, the default pose, the action scale (targe
 scale * clip(action), rad), the PD gains and effort limits, the observation layout of ``proprio`` (terms, scales,
 histories, newest first), the command's columns and root horizon, and the control and physics rates
 (``ceer_rl.deploy.contract``; ``ceer-deploy sim2sim`` runs a file from them alone). It is
-checked on export: onnxruntime's output equals torch's to 1e-5 on random inputs.
+checked on export: onnxruntime's output equals torch's to 1e-5 on random inputs drawn from the
+student's input statistics (its normaliser's mean and std: the inputs it was trained on).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from ceer_rl.student import EERootStudent, StudentPolicy
 from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES
 
 TOLERANCE = 1e-5
+CHECK_SAMPLES = 64
 
 
 def deployment_metadata(env) -> dict:
@@ -65,6 +67,16 @@ def student_policy(policy: Path) -> tuple[StudentPolicy, dict]:
     return StudentPolicy(actor), deployment_metadata(env)
 
 
+def input_statistics(model, meta: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The mean and std of the student's inputs (``proprio`` then ``command_ee``) as its input
+    normaliser has them; without one, 0 and 1."""
+    dim = meta["inputs"]["proprio"][-1] + meta["inputs"]["command_ee"][-1]
+    norm = model.student.input_normalizer
+    if not hasattr(norm, "_mean"):
+        return np.zeros(dim), np.ones(dim)
+    return norm._mean.reshape(-1).double().numpy(), norm._std.reshape(-1).double().numpy()
+
+
 def export_onnx(policy: Path, out: Path) -> dict:
     """Write the student of ``policy`` to ``out`` (atomically) and check it against torch; returns
     the metadata and the largest difference found."""
@@ -84,10 +96,12 @@ def export_onnx(policy: Path, out: Path) -> dict:
         onnx.save(graph, str(tmp))
     session = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
     rng = np.random.default_rng(0)
+    mean, std = input_statistics(model, meta)
+    n_p = meta["inputs"]["proprio"][-1]
     worst = 0.0
-    for _ in range(8):
-        p = rng.normal(size=meta["inputs"]["proprio"]).astype(np.float32)
-        c = rng.normal(size=meta["inputs"]["command_ee"]).astype(np.float32)
+    for _ in range(CHECK_SAMPLES):
+        x = (mean + std * rng.normal(size=mean.shape)).astype(np.float32)[None]
+        p, c = x[:, :n_p], x[:, n_p:]
         with torch.no_grad():
             expected = model(torch.from_numpy(p), torch.from_numpy(c)).numpy()
         got = session.run(["actions"], {"proprio": p, "command_ee": c})[0]

@@ -24,6 +24,7 @@ import io
 import json
 import os
 import platform
+import shutil
 import subprocess
 from importlib import metadata
 from pathlib import Path
@@ -304,24 +305,35 @@ def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = Non
     student = cfg.stage.name == "student"
     if student:
         state = {k: v for k, v in state.items() if k != "optimizer_state_dict"}
-    # the files are written only once the card is made, so a bad results.json changes none of them
-    atomic_torch_save(state, out / "model.pt")
-    copy_atomic(run / "config.yaml", out / "config.yaml")
-    if student:
-        from ceer_rl.export import export_onnx
+    # every file is made in a staging folder beside ``out`` and moved in only when all of them are
+    # (a bad results.json, a failed ONNX check or an oversized folder changes nothing in ``out``)
+    stage = out.parent / f".{out.name}.staging"
+    shutil.rmtree(stage, ignore_errors=True)
+    stage.mkdir(parents=True)
+    try:
+        atomic_torch_save(state, stage / "model.pt")
+        copy_atomic(run / "config.yaml", stage / "config.yaml")
+        if student:
+            from ceer_rl.export import export_onnx
 
-        exported = export_onnx(out, out / "policy.onnx")
-        card["onnx"] = {"file": "policy.onnx", "size_bytes": (out / "policy.onnx").stat().st_size,
-                        "max_abs_diff_vs_torch": exported["max_abs_diff"], "inputs": exported["metadata"]["inputs"],
-                        "outputs": exported["metadata"]["outputs"]}
-    write_card(out, card)
-    if student:  # the card names the folder's size, which the card is part of: write it until it holds
-        while (total := sum(f.stat().st_size for f in out.iterdir() if f.is_file())) != card.get("folder_bytes"):
-            card["folder_bytes"] = total
-            write_card(out, card)
-        if total > STUDENT_MAX_BYTES:
-            raise ValueError(f"{out}: {total / 1e6:.2f} MB, more than a shipped student's "
-                             f"{STUDENT_MAX_BYTES / 1e6:g} MB")
+            exported = export_onnx(stage, stage / "policy.onnx")
+            card["onnx"] = {"file": "policy.onnx", "size_bytes": (stage / "policy.onnx").stat().st_size,
+                            "max_abs_diff_vs_torch": exported["max_abs_diff"],
+                            "inputs": exported["metadata"]["inputs"], "outputs": exported["metadata"]["outputs"]}
+        write_card(stage, card)
+        if student:  # the card names the folder's size, which the card is part of: write it until it holds
+            while (total := sum(f.stat().st_size for f in stage.iterdir() if f.is_file())) != card.get(
+                    "folder_bytes"):
+                card["folder_bytes"] = total
+                write_card(stage, card)
+            if total > STUDENT_MAX_BYTES:
+                raise ValueError(f"{out}: {total / 1e6:.2f} MB, more than a shipped student's "
+                                 f"{STUDENT_MAX_BYTES / 1e6:g} MB")
+        out.mkdir(parents=True, exist_ok=True)
+        for f in stage.iterdir():
+            os.replace(f, out / f.name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
     return card
 
 

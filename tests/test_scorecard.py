@@ -52,7 +52,7 @@ def short_clips(tmp_path_factory):
     return tuple(save_motion(standing_clip(h, name), d / f"{name}.npz") for name in ("reach", "walk"))
 
 
-def test_scorecard_runs_every_evaluation_resumes_and_writes_benchmarks(student_dir, short_clips, tmp_path):
+def test_scorecard_runs_every_evaluation_resumes_and_writes_benchmarks(student_dir, short_clips, tmp_path, monkeypatch):
     from ceer_rl.scorecard import format_scorecard, scorecard, write_scorecard_benchmarks
 
     reach, walk = short_clips
@@ -98,6 +98,16 @@ def test_scorecard_runs_every_evaluation_resumes_and_writes_benchmarks(student_d
     assert all(f"| {c['check']} |" in text for c in card["checks"])
     for link in carded["scorecard"]["media"]:
         assert f"]({link})" in text and (shipped / link).resolve().is_file()
+    # a ship that fails (here: over the size limit) leaves the shipped folder as it was
+    import ceer_rl.ship as ship_module
+
+    before = {f.name: f.stat().st_mtime_ns for f in shipped.iterdir()}
+    monkeypatch.setattr(ship_module, "STUDENT_MAX_BYTES", 1000)
+    with pytest.raises(ValueError, match="more than a shipped student's"):
+        ship(student_dir, shipped, [])
+    monkeypatch.undo()
+    assert {f.name: f.stat().st_mtime_ns for f in shipped.iterdir()} == before
+    assert not list(tmp_path.glob(".shipped.staging*"))
     bad = tmp_path / "bad_scorecard.json"
     bad.write_text(json.dumps({"checks": [{"check": "x"}], "passed": True}))
     with pytest.raises(ValueError, match=r"bad_scorecard.json: checks\[0\]: expected the fields"):
