@@ -33,3 +33,42 @@ def _without_new(value):
     if isinstance(value, dict):
         return {k: _without_new(v) for k, v in value.items() if k not in NEW_FIELDS}
     return value
+
+
+@pytest.mark.slow
+def test_the_shipped_student_reproduces_its_cards_evaluation():
+    card = json.loads((ROOT / "checkpoints" / "student" / "card.json").read_text())
+    expected = card["eval"][0]  # the scorecard's unseen-off: held-out floor clips and eval_tasks, no pushes
+    from ceer_rl.eval import evaluate_tracking
+
+    result = json.loads(json.dumps(evaluate_tracking(ROOT / "checkpoints" / "student", [Path(m) for m in
+                                                     expected["motions"]], "off", episodes=expected["episodes"],
+                                                     seed=expected["seed"], num_envs=16)))
+    assert {k: result[k] for k in expected if k not in VOLATILE} == \
+        {k: v for k, v in expected.items() if k not in VOLATILE}
+
+
+def test_the_shipped_students_onnx_file_is_its_checkpoint():
+    """policy.onnx and model.pt of checkpoints/student compute the same actions (to 1e-5) on inputs
+    from the student's own statistics, and the file carries the deployment contract."""
+    import numpy as np
+    import onnxruntime as ort
+    import torch
+
+    from ceer_rl.deploy.contract import StudentContract
+    from ceer_rl.export import TOLERANCE, input_statistics, student_policy
+
+    folder = ROOT / "checkpoints" / "student"
+    model, meta = student_policy(folder)
+    contract = StudentContract.read(folder / "policy.onnx")
+    assert list(contract.joint_names) == meta["joint_names"] and contract.policy_hz == 50
+    session = ort.InferenceSession(str(folder / "policy.onnx"), providers=["CPUExecutionProvider"])
+    mean, std = input_statistics(model, meta)
+    rng = np.random.default_rng(1)
+    n_p = meta["inputs"]["proprio"][-1]
+    for _ in range(16):
+        x = (mean + std * rng.normal(size=mean.shape)).astype(np.float32)[None]
+        with torch.no_grad():
+            expected = model(torch.from_numpy(x[:, :n_p]), torch.from_numpy(x[:, n_p:])).numpy()
+        got = session.run(["actions"], {"proprio": x[:, :n_p], "command_ee": x[:, n_p:]})[0]
+        assert np.max(np.abs(got - expected)) <= TOLERANCE
