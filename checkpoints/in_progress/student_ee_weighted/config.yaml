@@ -52,8 +52,8 @@ task:
     - 4.0
     - 8.0
   rewards:
-    ee_impedance: 1.0
-    ee_rot: 0.0
+    ee_impedance: 3.0
+    ee_rot: 1.0
     force_excess: -0.05
     force_excess_points:
     - left_hand
@@ -163,16 +163,16 @@ algo:
     estimator_coef: 1.0
 env:
   num_envs: 256
-  sim_threads: 0
+  sim_threads: 1
 seed: 0
 max_iterations: 3000
-run_name: ours-seed0
+run_name: ee_weighted-seed0
 resume: true
-run_dir: runs/student/ours-seed0
+run_dir: runs/student/ee_weighted-seed0
 resume_from: null
 init_from: checkpoints/teacher/model.pt
 torch_threads: 1
-learner_threads: 0
+learner_threads: 1
 symmetry: false
 schedule:
 - start: 0
@@ -181,6 +181,10 @@ schedule:
       algorithm:
         imitation: true
         learning_rate: 0.0003
+    task:
+      rewards:
+        ee_impedance: 1.0
+        ee_rot: 0.0
 - start: 1500
   set: {}
 ship:
