@@ -39,8 +39,6 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
     estimated_groups = [g for g in TEACHER_GROUPS if g in student.estimators]
     layout = env.observation_layout()
     terms = {g: {t["term"]: slice(t["start"], t["stop"]) for t in layout[g]} for g in estimated_groups}
-    sums = {g: 0.0 for g in estimated_groups}
-    base = {g: 0.0 for g in estimated_groups}
     term_sums = {g: dict.fromkeys(terms[g], 0.0) for g in estimated_groups}
     term_base = {g: dict.fromkeys(terms[g], 0.0) for g in estimated_groups}
     frames = 0
@@ -58,8 +56,6 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
         for g in estimated_groups:
             err = (estimated[:, spans[g]] - true[:, spans[g]])[live] ** 2
             sq = true[:, spans[g]][live] ** 2
-            sums[g] += float(err.mean(axis=1).sum())
-            base[g] += float(sq.mean(axis=1).sum())
             for t, sl in terms[g].items():
                 term_sums[g][t] += float(err[:, sl].mean(axis=1).sum())
                 term_base[g][t] += float(sq[:, sl].mean(axis=1).sum())
@@ -72,10 +68,16 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
         raise ValueError("estimator_errors: no frames played")
     return {"policy": str(policy), "motions": [str(m) for m in motions], "pushes": pushes, "seed": seed,
             "episodes": episodes, "frames": frames,
-            "groups": {g: {"normalised_mse": sums[g] / frames, "mean_baseline_mse": base[g] / frames,
-                           "terms": {t: {"normalised_mse": term_sums[g][t] / frames,
-                                         "mean_baseline_mse": term_base[g][t] / frames} for t in terms[g]}}
-                       for g in estimated_groups}}
+            "groups": {g: _group_errors(terms[g], term_sums[g], term_base[g], frames) for g in estimated_groups}}
+
+
+def _group_errors(terms: dict[str, slice], sums: dict[str, float], base: dict[str, float], frames: int) -> dict:
+    """A group's errors per frame, and per term: the group's are its terms' weighted by their widths."""
+    width = {t: sl.stop - sl.start for t, sl in terms.items()}
+    total = sum(width.values())
+    return {"normalised_mse": sum(sums[t] * width[t] for t in terms) / total / frames,
+            "mean_baseline_mse": sum(base[t] * width[t] for t in terms) / total / frames,
+            "terms": {t: {"normalised_mse": sums[t] / frames, "mean_baseline_mse": base[t] / frames} for t in terms}}
 
 
 def format_estimators(result: dict) -> str:

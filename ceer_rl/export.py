@@ -77,11 +77,30 @@ def input_statistics(model, meta: dict) -> tuple[np.ndarray, np.ndarray]:
     return norm._mean.reshape(-1).double().numpy(), norm._std.reshape(-1).double().numpy()
 
 
+def onnx_difference(model, meta: dict, onnx_file: Path, samples: int = CHECK_SAMPLES, seed: int = 0) -> float:
+    """The largest difference between onnxruntime's actions from ``onnx_file`` and torch's from
+    ``model`` over ``samples`` random inputs drawn from the student's input statistics."""
+    import onnxruntime as ort
+
+    session = ort.InferenceSession(str(onnx_file), providers=["CPUExecutionProvider"])
+    rng = np.random.default_rng(seed)
+    mean, std = input_statistics(model, meta)
+    n_p = meta["inputs"]["proprio"][-1]
+    worst = 0.0
+    for _ in range(samples):
+        x = (mean + std * rng.normal(size=mean.shape)).astype(np.float32)[None]
+        p, c = x[:, :n_p], x[:, n_p:]
+        with torch.no_grad():
+            expected = model(torch.from_numpy(p), torch.from_numpy(c)).numpy()
+        got = session.run(["actions"], {"proprio": p, "command_ee": c})[0]
+        worst = max(worst, float(np.max(np.abs(got - expected))))
+    return worst
+
+
 def export_onnx(policy: Path, out: Path) -> dict:
     """Write the student of ``policy`` to ``out`` (atomically) and check it against torch; returns
     the metadata and the largest difference found."""
     import onnx
-    import onnxruntime as ort
 
     model, meta = student_policy(policy)
     proprio = torch.zeros(meta["inputs"]["proprio"])
@@ -94,18 +113,7 @@ def export_onnx(policy: Path, out: Path) -> dict:
         for k in METADATA_KEYS:
             graph.metadata_props.add(key=k, value=json.dumps(meta[k]))
         onnx.save(graph, str(tmp))
-    session = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
-    rng = np.random.default_rng(0)
-    mean, std = input_statistics(model, meta)
-    n_p = meta["inputs"]["proprio"][-1]
-    worst = 0.0
-    for _ in range(CHECK_SAMPLES):
-        x = (mean + std * rng.normal(size=mean.shape)).astype(np.float32)[None]
-        p, c = x[:, :n_p], x[:, n_p:]
-        with torch.no_grad():
-            expected = model(torch.from_numpy(p), torch.from_numpy(c)).numpy()
-        got = session.run(["actions"], {"proprio": p, "command_ee": c})[0]
-        worst = max(worst, float(np.max(np.abs(got - expected))))
+    worst = onnx_difference(model, meta, out)
     if worst > TOLERANCE:
         out.unlink()
         raise ValueError(f"{out}: onnxruntime differs from torch by {worst:.2e} (> {TOLERANCE:g}); not written")

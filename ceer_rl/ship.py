@@ -72,12 +72,17 @@ def shipped_state(run: Path, average_saves: int, every: int) -> tuple[dict, list
     return (average_checkpoints(paths) if len(paths) > 1 else load_checkpoint(paths[0])), paths
 
 
+def _read_json(path: Path, what: str):
+    """The JSON value in ``path``; an unreadable file is an error naming it and ``what`` it should be."""
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path}: cannot read {what} ({e})") from e
+
+
 def read_parent_card(path: Path) -> dict:
     """The card.json of a shipped checkpoint, checked for what a continuation's card takes from it."""
-    try:
-        card = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as e:
-        raise ValueError(f"{path}: cannot read a card.json ({e})") from e
+    card = _read_json(path, "a card.json")
     if not isinstance(card, dict):
         raise ValueError(f"{path}: expected a JSON object (a card.json written by ceer_rl.ship)")
     for name, kind in CARD_FIELDS.items():
@@ -106,10 +111,7 @@ def read_curve_csv(path: Path) -> list[dict]:
 def read_results(path: Path) -> dict:
     """A ``ceer-eval tracking`` results.json, or one evaluation of ``ceer-eval scorecard``
     (``OUT/<name>.json``: ``{"evaluation": ..., "result": results}``)."""
-    try:
-        r = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as e:
-        raise ValueError(f"{path}: cannot read a results.json ({e})") from e
+    r = _read_json(path, "a results.json")
     if isinstance(r, dict) and set(r) >= {"evaluation", "result"}:
         r = r["result"]
     if not isinstance(r, dict) or "per_clip" not in r or "episodes" not in r:
@@ -120,10 +122,7 @@ def read_results(path: Path) -> dict:
 
 def read_scorecard(path: Path, out: Path) -> dict:
     """A ``ceer-eval scorecard`` result for the card: its checks, and its media as links relative to ``out``."""
-    try:
-        sc = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as e:
-        raise ValueError(f"{path}: cannot read a scorecard.json ({e})") from e
+    sc = _read_json(path, "a scorecard.json")
     if not isinstance(sc, dict) or not isinstance(sc.get("checks"), list) or not isinstance(sc.get("passed"), bool):
         raise ValueError(f"{path}: expected a scorecard.json written by ceer-eval scorecard (fields 'checks', "
                          "'passed')")
@@ -286,7 +285,6 @@ def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = Non
     steps_per_it = int(cfg.env.num_envs) * int(cfg.algo.num_steps_per_env)
     curve, wall = learning_curve(run, iterations, steps_per_it, prior)
     results = [read_results(e) for e in evals]
-    acceptance = read_scorecard(scorecard, out) if scorecard is not None else None
     its = averaged_from(state)
     card = {
         "stage": cfg.stage.name, "iterations": iterations, "env_steps": iterations * steps_per_it,
@@ -300,8 +298,8 @@ def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = Non
                      f"{cfg.get('run_dir') or run} --out {out}",
         "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
     }
-    if acceptance:
-        card["scorecard"] = acceptance
+    if scorecard is not None:
+        card["scorecard"] = read_scorecard(scorecard, out)
     student = cfg.stage.name == "student"
     if student:
         state = {k: v for k, v in state.items() if k != "optimizer_state_dict"}

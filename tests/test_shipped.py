@@ -51,24 +51,11 @@ def test_the_shipped_student_reproduces_its_cards_evaluation():
 def test_the_shipped_students_onnx_file_is_its_checkpoint():
     """policy.onnx and model.pt of checkpoints/student compute the same actions (to 1e-5) on inputs
     from the student's own statistics, and the file carries the deployment contract."""
-    import numpy as np
-    import onnxruntime as ort
-    import torch
-
     from ceer_rl.deploy.contract import StudentContract
-    from ceer_rl.export import TOLERANCE, input_statistics, student_policy
+    from ceer_rl.export import TOLERANCE, onnx_difference, student_policy
 
     folder = ROOT / "checkpoints" / "student"
     model, meta = student_policy(folder)
     contract = StudentContract.read(folder / "policy.onnx")
     assert list(contract.joint_names) == meta["joint_names"] and contract.policy_hz == 50
-    session = ort.InferenceSession(str(folder / "policy.onnx"), providers=["CPUExecutionProvider"])
-    mean, std = input_statistics(model, meta)
-    rng = np.random.default_rng(1)
-    n_p = meta["inputs"]["proprio"][-1]
-    for _ in range(16):
-        x = (mean + std * rng.normal(size=mean.shape)).astype(np.float32)[None]
-        with torch.no_grad():
-            expected = model(torch.from_numpy(x[:, :n_p]), torch.from_numpy(x[:, n_p:])).numpy()
-        got = session.run(["actions"], {"proprio": x[:, :n_p], "command_ee": x[:, n_p:]})[0]
-        assert np.max(np.abs(got - expected)) <= TOLERANCE
+    assert onnx_difference(model, meta, folder / "policy.onnx", samples=16, seed=1) <= TOLERANCE
