@@ -107,6 +107,19 @@ def test_the_teacher_schedule_reproduces_the_lineage_settings():
     assert cfg.ship.average_saves == 11 and cfg.ship.every == 50
 
 
+def test_the_student_schedule_pays_the_hands_more_in_stage_2():
+    """Stage 1 (imitation) at the teacher's reward weights, for its critic; stage 2 (PPO) with the
+    hands paid more (docs/experiments/2026-12-18-student-stage-2.md)."""
+    cfg = _compose(["stage=student"])
+    first, second = (config_at(cfg, p) for p in read_schedule(cfg))
+    assert first.algo.algorithm.imitation and not second.algo.algorithm.imitation
+    assert (first.task.rewards.ee_impedance, first.task.rewards.ee_rot) == (1.0, 0.0)
+    assert (second.task.rewards.ee_impedance, second.task.rewards.ee_rot) == (3.0, 1.0)
+    teacher = _compose(["stage=teacher"]).task.rewards
+    assert (teacher.ee_impedance, teacher.ee_rot) == (1.0, 0.0)
+    assert second == cfg
+
+
 def test_make_assets_builds_every_folder_the_recipe_trains_on():
     from ceer_envs.motion.cli import generated_folders
 

@@ -18,7 +18,7 @@ task:
     root_leash_m: 1.0
     root_leash_rad: 0.8
   forces:
-    enabled: true
+    enabled: false
     mode_probs:
     - 0.05
     - 0.15
@@ -52,8 +52,8 @@ task:
     - 4.0
     - 8.0
   rewards:
-    ee_impedance: 3.0
-    ee_rot: 1.0
+    ee_impedance: 1.0
+    ee_rot: 0.0
     force_excess: -0.05
     force_excess_points:
     - left_hand
@@ -116,14 +116,15 @@ algo:
   logger: tensorboard
   obs_groups:
     actor:
+    - ref_joints
     - proprio
-    - command_ee
+    - privileged
     critic:
     - ref_joints
     - proprio
     - privileged
   actor:
-    class_name: ceer_rl.student:EERootStudent
+    class_name: MLPModel
     hidden_dims:
     - 256
     - 256
@@ -134,9 +135,6 @@ algo:
       class_name: GaussianDistribution
       init_std: 1.0
       std_type: scalar
-    estimator_hidden_dims:
-    - 512
-    - 256
   critic:
     class_name: MLPModel
     hidden_dims:
@@ -146,7 +144,7 @@ algo:
     activation: elu
     obs_normalization: true
   algorithm:
-    class_name: ceer_rl.student:StudentPPO
+    class_name: PPO
     num_learning_epochs: 5
     num_mini_batches: 4
     clip_param: 0.2
@@ -154,23 +152,20 @@ algo:
     lam: 0.95
     value_loss_coef: 1.0
     entropy_coef: 0.001
-    learning_rate: 1.0e-05
+    learning_rate: 5.0e-06
     max_grad_norm: 1.0
     schedule: fixed
     desired_kl: 0.01
-    imitation: false
-    imitation_coef: 1.0
-    estimator_coef: 1.0
 env:
   num_envs: 256
   sim_threads: 1
 seed: 0
-max_iterations: 3000
-run_name: ee_weighted-seed0
+max_iterations: 18251
+run_name: no_force
 resume: true
-run_dir: runs/student/ee_weighted-seed0
-resume_from: null
-init_from: checkpoints/teacher/model.pt
+run_dir: runs/teacher/no_force
+resume_from: checkpoints/teacher/model.pt
+init_from: null
 torch_threads: 1
 learner_threads: 1
 symmetry: false
@@ -179,20 +174,124 @@ schedule:
   set:
     algo:
       algorithm:
-        imitation: true
-        learning_rate: 0.0003
+        learning_rate: 0.001
+        schedule: adaptive
+        entropy_coef: 0.005
+    task:
+      motion:
+        extra_motions: []
+        bin_failures: null
+      rewards:
+        fall: 0.0
+        torso_support: 0.0
+        force_excess_points:
+        - left_hand
+        - right_hand
+        - torso
+      forces:
+        mode_probs:
+        - 0.1
+        - 0.2
+        - 0.2
+        - 0.25
+        - 0.25
+- start: 4901
+  set:
+    task:
+      motion:
+        extra_motions: []
+        bin_failures: null
+      rewards:
+        fall: 0.0
+        torso_support: 0.0
+        force_excess_points:
+        - left_hand
+        - right_hand
+        - torso
+      forces:
+        mode_probs:
+        - 0.1
+        - 0.2
+        - 0.2
+        - 0.25
+        - 0.25
+- start: 7501
+  set:
+    task:
+      motion:
+        extra_motions: []
+        bin_failures: null
+      rewards:
+        fall: 0.0
+        torso_support: 0.0
+        force_excess_points:
+        - left_hand
+        - right_hand
+        - torso
+- start: 9251
+  set:
+    task:
+      motion:
+        extra_motions: []
+      rewards:
+        fall: 0.0
+        torso_support: 0.0
+        force_excess_points:
+        - left_hand
+        - right_hand
+        - torso
+- start: 11201
+  set:
+    task:
+      motion:
+        extra_motions:
+        - procedural_stoop
+      rewards:
+        fall: 0.0
+        torso_support: 0.0
+        force_excess_points:
+        - left_hand
+        - right_hand
+        - torso
+- start: 12801
+  set:
     task:
       rewards:
-        ee_impedance: 1.0
-        ee_rot: 0.0
-- start: 1500
+        fall: 0.0
+        torso_support: 0.0
+        force_excess_points:
+        - left_hand
+        - right_hand
+        - torso
+- start: 14151
+  set:
+    task:
+      rewards:
+        torso_support: 0.0
+        force_excess_points:
+        - left_hand
+        - right_hand
+        - torso
+- start: 16001
+  average_saves:
+    first: 15500
+    every: 50
+  set:
+    task:
+      rewards:
+        torso_support: 2.0
+- start: 16501
   set: {}
 ship:
-  average_saves: 1
+  average_saves: 11
   every: 50
 stage:
-  name: student
-  task: CEER/G1EERoot-v0
+  name: teacher
+  task: CEER/G1Track-v0
 ablation:
-  name: ours
-  teacher: checkpoints/teacher/model.pt
+  name: no_force
+  teacher: runs/teacher/no_force
+  teacher_resume_from: checkpoints/teacher/model.pt
+  teacher_iterations: 18251
+  student_iterations: 1000
+  student_stage2_from: 500
