@@ -4,7 +4,7 @@
                       [--out eval_out/scorecard] [--benchmarks BENCHMARKS.md] [--media docs/media]
 
 It runs these evaluations, each written to ``OUT/<name>.json`` (atomically) and skipped when that
-file holds the same evaluation (rerun the command after a kill and it goes on):
+file holds the same evaluation of the same checkpoint bytes (rerun the command after a kill and it goes on):
 
 - ``unseen-off`` / ``unseen-default``: ``ceer-eval tracking`` on the clips the student never saw,
   the manifest's held-out floor clips and the ``eval_tasks`` folder (standing reaches, one-hand
@@ -25,6 +25,7 @@ between the ``bench:scorecard:student`` markers.
 from __future__ import annotations
 
 import functools
+import hashlib
 import json
 import sys
 from collections.abc import Callable
@@ -155,13 +156,17 @@ def run_evaluation(e: Evaluation, policy: Path, onnx: Callable[[], Path], num_en
 
 def run_all(evals: list[Evaluation], policy: Path, out: Path, num_envs: int,
             log: Callable[[str], None] = lambda s: print(s, file=sys.stderr, flush=True)) -> dict[str, dict]:
-    """Every evaluation's result, from ``out/<name>.json`` where it holds the same evaluation."""
+    """Every evaluation's result, from ``out/<name>.json`` where it holds the same evaluation of the
+    same checkpoint (its path and its bytes: a checkpoint shipped again to the same folder is new)."""
+    from ceer_rl.eval import resolve_policy
+
     results = {}
     onnx = functools.cache(lambda: student_onnx(policy, out))  # exported once, when a sim2sim runs
+    checkpoint = checkpoint_sha256(resolve_policy(Path(policy))[0])
 
     for i, e in enumerate(evals):
         path = out / f"{e.name}.json"
-        spec = json.loads(json.dumps({**asdict(e), "policy": str(policy)}))  # as read back: lists, not tuples
+        spec = json.loads(json.dumps({**asdict(e), "policy": str(policy), "checkpoint_sha256": checkpoint}))
         if path.is_file():
             saved = json.loads(path.read_text())
             if saved.get("evaluation") == spec:
@@ -173,6 +178,14 @@ def run_all(evals: list[Evaluation], policy: Path, out: Path, num_envs: int,
         write_json_atomic(path, {"evaluation": spec, "result": result})
         results[e.name] = result
     return results
+
+
+def checkpoint_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def judge(results: dict[str, dict]) -> list[dict]:

@@ -2,10 +2,12 @@
 
 import ctypes.util
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 from ceer_rl.scorecard import AGREEMENT, TARGETS, judge
 
@@ -85,6 +87,23 @@ def test_scorecard_runs_every_evaluation_resumes_and_writes_benchmarks(student_d
     assert {n: (out / f"{n}.json").stat().st_mtime_ns for n in names} == stamps
     log.clear()
     run_all(plan([reach], [walk], out, 1, 1)[:1], student_dir, out, 2, log=log.append)  # another seed: runs again
+    assert "done before" not in log[0]
+    log.clear()
+    reshipped = tmp_path / "reshipped"  # another checkpoint at the same path: its results are not reused
+    shutil.copytree(student_dir, reshipped)
+    ckpt = max(reshipped.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
+    state = torch.load(ckpt, weights_only=False)
+    state["actor_state_dict"] = {k: v + 1e-3 if v.is_floating_point() else v
+                                 for k, v in state["actor_state_dict"].items()}
+    torch.save(state, ckpt)
+    moved_out = tmp_path / "card_moved"
+    shutil.copytree(out, moved_out)
+    for n in names:  # the saved specs as if the first run had been of `reshipped`
+        f = moved_out / f"{n}.json"
+        saved_eval = json.loads(f.read_text())
+        saved_eval["evaluation"]["policy"] = str(reshipped)
+        f.write_text(json.dumps(saved_eval))
+    run_all(plan([reach], [walk], moved_out, 1, 0)[:1], reshipped, moved_out, 2, log=log.append)
     assert "done before" not in log[0]
 
     # the shipped card gives the checks and links the media, relative to its folder
