@@ -52,8 +52,8 @@ task:
     - 4.0
     - 8.0
   rewards:
-    ee_impedance: 1.0
-    ee_rot: 0.0
+    ee_impedance: 3.0
+    ee_rot: 1.0
     force_excess: -0.05
     force_excess_points:
     - left_hand
@@ -181,6 +181,10 @@ schedule:
       algorithm:
         imitation: true
         learning_rate: 0.0003
+    task:
+      rewards:
+        ee_impedance: 1.0
+        ee_rot: 0.0
 - start: 1500
   set: {}
 ship:
