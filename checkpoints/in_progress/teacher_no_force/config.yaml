@@ -158,7 +158,7 @@ algo:
     desired_kl: 0.01
 env:
   num_envs: 256
-  sim_threads: 1
+  sim_threads: 0
 seed: 0
 max_iterations: 18251
 run_name: no_force
@@ -167,7 +167,7 @@ run_dir: runs/teacher/no_force
 resume_from: checkpoints/teacher/model.pt
 init_from: null
 torch_threads: 1
-learner_threads: 1
+learner_threads: 0
 symmetry: false
 schedule:
 - start: 0
