@@ -25,7 +25,6 @@ between the ``bench:scorecard:student`` markers.
 from __future__ import annotations
 
 import functools
-import hashlib
 import json
 import sys
 from collections.abc import Callable
@@ -39,6 +38,7 @@ from ceer_envs.motion.clip import load_motion
 from ceer_envs.motion.manifest import read_manifest
 from ceer_envs.motion.sources import library_dir
 from ceer_rl.bench import write_benchmarks
+from ceer_robots.assets import sha256_file
 
 WALKING_CATEGORY = "WalkandRun"
 EVAL_TASKS = "eval_tasks"
@@ -162,11 +162,12 @@ def run_all(evals: list[Evaluation], policy: Path, out: Path, num_envs: int,
 
     results = {}
     onnx = functools.cache(lambda: student_onnx(policy, out))  # exported once, when a sim2sim runs
-    checkpoint = checkpoint_sha256(resolve_policy(Path(policy))[0])
+    checkpoint = sha256_file(resolve_policy(Path(policy))[0])
 
     for i, e in enumerate(evals):
         path = out / f"{e.name}.json"
-        spec = json.loads(json.dumps({**asdict(e), "policy": str(policy), "checkpoint_sha256": checkpoint}))
+        spec = json.loads(json.dumps({**asdict(e), "policy": str(policy),  # as read back: lists, not tuples
+                                      "checkpoint_sha256": checkpoint}))
         if path.is_file():
             saved = json.loads(path.read_text())
             if saved.get("evaluation") == spec:
@@ -178,14 +179,6 @@ def run_all(evals: list[Evaluation], policy: Path, out: Path, num_envs: int,
         write_json_atomic(path, {"evaluation": spec, "result": result})
         results[e.name] = result
     return results
-
-
-def checkpoint_sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def judge(results: dict[str, dict]) -> list[dict]:
