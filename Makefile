@@ -49,12 +49,12 @@ train-teacher: assets
 	$(VENV)/bin/ceer-train stage=teacher $(ARGS)
 
 # paper Table I: the no-force teacher, then the three ablation students on their stated budgets
-# (conf/ablation/, two at a time on one core each), then the table against the shipped student
+# (conf/ablation/, the three at once, one thread each), then the table against the shipped student
 # (resumable: run it again)
 TABLE1_RUNS := checkpoints/student runs/student/no_fq-seed0 runs/student/no_force-seed0 runs/student/e2e-seed0
 table1: assets
 	$(VENV)/bin/ceer-train stage=teacher ablation=no_force $(ARGS)
-	$(VENV)/bin/ceer-train -m hydra/launcher=ceer_joblib hydra.launcher.n_jobs=2 env.sim_threads=1 \
+	$(VENV)/bin/ceer-train -m hydra/launcher=ceer_joblib hydra.launcher.n_jobs=3 env.sim_threads=1 \
 	  learner_threads=1 stage=student ablation=no_fq,no_force,e2e seed=0 $(ARGS)
 	$(VENV)/bin/ceer-eval table1 --runs $(TABLE1_RUNS) --motions $${CEER_CACHE_DIR:-$$HOME/.cache/ceer}/motions/eval_tasks \
 	  --episodes 48 --num-envs 24 --out eval_out/table1

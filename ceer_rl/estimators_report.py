@@ -52,7 +52,7 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
             x = student.teacher_input(obs, est)
             estimated = student.obs_normalizer(x).numpy()
             true = student.obs_normalizer(student.true_teacher_input(obs)).numpy()
-            actions = student.action_mean(x).numpy()
+            actions = student.student_action_mean(obs, est).numpy()
         for g in estimated_groups:
             err = (estimated[:, spans[g]] - true[:, spans[g]])[live] ** 2
             sq = true[:, spans[g]][live] ** 2

@@ -328,11 +328,31 @@ def make_runner(env: CeerVectorEnv, train_cfg: dict, log_dir: Path | None,
         if leaked:
             raise ValueError(f"algo.obs_groups.{policy_set}: {list(groups)} reads {leaked}, which this task keeps "
                              f"from its policy; expected some of {list(allowed)}")
-    runner = CeerRunner(RslVecEnv(env), copy.deepcopy(train_cfg), log_dir=str(log_dir) if log_dir else None,
-                        device="cpu")
+    runner = CeerRunner(RslVecEnv(env), resolve_unsensed_terms(train_cfg, env),
+                        log_dir=str(log_dir) if log_dir else None, device="cpu")
     if learner_threads is not None:
         runner.alg.update = _with_torch_threads(runner.alg.update, learner_threads or (os.cpu_count() or 1))
     return runner
+
+
+def resolve_unsensed_terms(train_cfg: dict, env: CeerVectorEnv) -> dict:
+    """A copy of ``train_cfg`` whose student actor gets, for the ``privileged`` terms its
+    ``unsensed_terms`` names, their positions in the env's group (``unsensed_index``)."""
+    cfg = copy.deepcopy(train_cfg)
+    actor = cfg.get("actor", {})
+    names = actor.pop("unsensed_terms", None)
+    if not names:
+        return cfg
+    if not str(actor.get("class_name", "")).endswith("EERootStudent"):
+        raise ValueError(f"algo.actor.unsensed_terms: {list(names)} is for the student's estimators "
+                         f"(ceer_rl.student:EERootStudent); this actor is {actor.get('class_name')}")
+    layout = {t["term"]: t for t in env.observation_layout().get("privileged", [])}
+    unknown = [n for n in names if n not in layout]
+    if unknown:
+        raise ValueError(f"algo.actor.unsensed_terms: {unknown} are not terms of this task's privileged group; "
+                         f"expected some of {list(layout)}")
+    actor["unsensed_index"] = [i for n in names for i in range(layout[n]["start"], layout[n]["stop"])]
+    return cfg
 
 
 def _with_torch_threads(fn, threads: int):

@@ -6,6 +6,11 @@ the teacher saw: f_q(o_t, c_S) the reference joints ``ref_joints`` (c_T) and f_p
 (``ref_joints``, ``proprio``, ``privileged``), its observation normaliser and its weights, so the
 student starts as the teacher run on estimates, and both stages fine-tune from there.
 
+Some of the privileged state is beyond what the student can sense (the spring force acts before
+the robot has moved; docs/experiments/2026-12-18-student-force-estimate.md). ``unsensed_index``
+names those positions of ``privileged``: the policy reads them at the teacher's mean (0 after its
+normaliser) instead of f_p's estimate, which f_p still learns as a label.
+
 :class:`EERootStudent` is an rsl-rl ``MLPModel`` (``class_name: "ceer_rl.student:EERootStudent"``)
 whose ``obs_groups`` set lists the student's inputs; the groups it estimates travel in the rollout
 storage as labels (:meth:`EERootStudent.estimator_losses`). Like ``ceer_rl.rsl_adapter``, this
@@ -37,7 +42,8 @@ class EERootStudent(MLPModel):
     def __init__(self, obs: TensorDict, obs_groups: dict[str, list[str]], obs_set: str, output_dim: int,
                  hidden_dims: tuple[int, ...] | list[int] = (256, 256, 128), activation: str = "elu",
                  obs_normalization: bool = True, distribution_cfg: dict | None = None,
-                 estimator_hidden_dims: tuple[int, ...] | list[int] = (512, 256)) -> None:
+                 estimator_hidden_dims: tuple[int, ...] | list[int] = (512, 256),
+                 unsensed_index: list[int] | None = None) -> None:
         missing = [g for g in (*TEACHER_GROUPS, "command_ee") if g not in obs.keys()]
         if missing:
             raise ValueError(f"EERootStudent: the env has no observation group(s) {missing}; it needs "
@@ -56,6 +62,18 @@ class EERootStudent(MLPModel):
             self.input_slices[g] = slice(start, start + int(obs[g].shape[-1]))
             start += int(obs[g].shape[-1])
         self.input_normalizer = EmpiricalNormalization(start) if obs_normalization else nn.Identity()
+        # 1 where the policy reads its input, 0 at the unsensed positions of ``privileged`` (in the
+        # teacher's normalised units: its mean); not saved, the config says it
+        privileged_dim, offset = self.teacher_dims["privileged"], TEACHER_GROUPS.index("privileged")
+        offset = sum(self.teacher_dims[g] for g in TEACHER_GROUPS[:offset])
+        unsensed = sorted({int(i) for i in (unsensed_index or [])})
+        if any(not 0 <= i < privileged_dim for i in unsensed):
+            raise ValueError(f"EERootStudent: unsensed_index {unsensed} reaches outside privileged's "
+                             f"{privileged_dim} values")
+        sensed = torch.ones(sum(self.teacher_dims.values()))
+        sensed[[offset + i for i in unsensed]] = 0.0
+        self.unsensed_index = unsensed
+        self.register_buffer("sensed", sensed, persistent=False)
         self.estimators = nn.ModuleDict({
             target: MLP(sum(int(obs[g].shape[-1]) for g in reads), self.teacher_dims[target],
                         estimator_hidden_dims, activation)
@@ -67,7 +85,7 @@ class EERootStudent(MLPModel):
         return list(obs_groups[obs_set]), sum(self.teacher_dims.values())
 
     def get_latent(self, obs: TensorDict, masks=None, hidden_state=None) -> torch.Tensor:
-        return self.obs_normalizer(self.teacher_input(obs))
+        return self.policy_latent(obs)
 
     def update_normalization(self, obs: TensorDict) -> None:
         """Only the student's input statistics move; the teacher's normaliser stays the teacher's."""
@@ -88,8 +106,19 @@ class EERootStudent(MLPModel):
         est = self.estimates(obs) if estimates is None else estimates
         return torch.cat([est[g] if g in est else obs[g] for g in TEACHER_GROUPS], dim=-1)
 
+    def policy_latent(self, obs: TensorDict, estimates: dict[str, torch.Tensor] | None = None) -> torch.Tensor:
+        """What the student's policy MLP reads: the normalised teacher input, the unsensed
+        positions at the teacher's mean."""
+        return self.obs_normalizer(self.teacher_input(obs, estimates)) * self.sensed
+
+    def student_action_mean(self, obs: TensorDict, estimates: dict[str, torch.Tensor] | None = None
+                            ) -> torch.Tensor:
+        """The student's mean action (on its estimates)."""
+        return self.distribution.deterministic_output(self.mlp(self.policy_latent(obs, estimates)))
+
     def action_mean(self, teacher_input: torch.Tensor) -> torch.Tensor:
-        """The policy's mean action for a teacher-layout input (e.g. the true groups)."""
+        """The policy's mean action for a whole teacher-layout input (e.g. the true groups, as the
+        labelling teacher reads them; nothing held at the mean)."""
         return self.distribution.deterministic_output(self.mlp(self.obs_normalizer(teacher_input)))
 
     def true_teacher_input(self, obs: TensorDict) -> torch.Tensor:
@@ -196,7 +225,7 @@ class StudentPPO(PPO):
             with torch.no_grad():
                 target = self.teacher.action_mean(self.teacher.true_teacher_input(obs))
             est = self.actor.estimates(obs)  # once: for the action and for the estimator losses
-            imitation = torch.mean((self.actor.action_mean(self.actor.teacher_input(obs, est)) - target) ** 2)
+            imitation = torch.mean((self.actor.student_action_mean(obs, est) - target) ** 2)
             estimator, parts = self._estimator_losses(obs, est)
             value = (batch.returns - self.critic(obs)).pow(2).mean()
             self._step(self.imitation_coef * imitation + self.estimator_coef * estimator
@@ -250,4 +279,4 @@ class StudentPolicy(nn.Module):
 
     def forward(self, proprio: torch.Tensor, command_ee: torch.Tensor) -> torch.Tensor:
         obs = {"proprio": proprio, "command_ee": command_ee}  # the groups by name, as a TensorDict gives them
-        return self.student.action_mean(self.student.teacher_input(obs))
+        return self.student.student_action_mean(obs)

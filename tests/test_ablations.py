@@ -59,9 +59,9 @@ def test_the_ablations_train_on_their_stated_budgets():
     assert ours.max_iterations == 3000 and [p.start for p in ours.schedule] == [0, 1500]
     for name in ("no_fq", "no_force"):
         cfg = _student(name)
-        assert cfg.max_iterations == 1000 and [p.start for p in cfg.schedule] == [0, 500], name
+        assert cfg.max_iterations == 750 and [p.start for p in cfg.schedule] == [0, 375], name
     e2e = _student("e2e")
-    assert e2e.max_iterations == 1000 and list(e2e.schedule) == []
+    assert e2e.max_iterations == 750 and list(e2e.schedule) == []
 
 
 def test_e2e_imitates_nothing_and_starts_from_scratch():

@@ -9,7 +9,7 @@ defaults:
 ablation:
   name: e2e
   teacher: null           # from scratch
-  student_iterations: 1000   # Table I's shorter, stated budget
+  student_iterations: 750   # Table I's shorter, stated budget
 schedule: []
 task:
   observations: {ref_root: true}
