@@ -336,8 +336,10 @@ def make_runner(env: CeerVectorEnv, train_cfg: dict, log_dir: Path | None,
 
 
 def resolve_unsensed_terms(train_cfg: dict, env: CeerVectorEnv) -> dict:
-    """A copy of ``train_cfg`` whose student actor gets, for the ``privileged`` terms its
-    ``unsensed_terms`` names, their positions in the env's group (``unsensed_index``)."""
+    """A copy of ``train_cfg`` whose student actor gets, for the terms of its estimated groups that
+    its ``unsensed_terms`` names, their positions in the teacher's input (``unsensed_index``)."""
+    from ceer_rl.student import ESTIMATOR_INPUTS, TEACHER_GROUPS
+
     cfg = copy.deepcopy(train_cfg)
     actor = cfg.get("actor", {})
     names = actor.pop("unsensed_terms", None)
@@ -346,12 +348,17 @@ def resolve_unsensed_terms(train_cfg: dict, env: CeerVectorEnv) -> dict:
     if not str(actor.get("class_name", "")).endswith("EERootStudent"):
         raise ValueError(f"algo.actor.unsensed_terms: {list(names)} is for the student's estimators "
                          f"(ceer_rl.student:EERootStudent); this actor is {actor.get('class_name')}")
-    layout = {t["term"]: t for t in env.observation_layout().get("privileged", [])}
-    unknown = [n for n in names if n not in layout]
+    layout, positions, offset = env.observation_layout(), {}, 0
+    for g in TEACHER_GROUPS:
+        for t in layout[g]:
+            if g in ESTIMATOR_INPUTS:
+                positions[t["term"]] = range(offset + t["start"], offset + t["stop"])
+        offset += layout[g][-1]["stop"]
+    unknown = [n for n in names if n not in positions]
     if unknown:
-        raise ValueError(f"algo.actor.unsensed_terms: {unknown} are not terms of this task's privileged group; "
-                         f"expected some of {list(layout)}")
-    actor["unsensed_index"] = [i for n in names for i in range(layout[n]["start"], layout[n]["stop"])]
+        raise ValueError(f"algo.actor.unsensed_terms: {unknown} are not terms of the groups the estimators "
+                         f"rebuild ({', '.join(ESTIMATOR_INPUTS)}); expected some of {list(positions)}")
+    actor["unsensed_index"] = [i for n in names for i in positions[n]]
     return cfg
 
 

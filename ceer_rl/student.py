@@ -6,10 +6,11 @@ the teacher saw: f_q(o_t, c_S) the reference joints ``ref_joints`` (c_T) and f_p
 (``ref_joints``, ``proprio``, ``privileged``), its observation normaliser and its weights, so the
 student starts as the teacher run on estimates, and both stages fine-tune from there.
 
-Some of the privileged state is beyond what the student can sense (the spring force acts before
-the robot has moved; docs/experiments/2026-12-18-student-force-estimate.md). ``unsensed_index``
-names those positions of ``privileged``: the policy reads them at the teacher's mean (0 after its
-normaliser) instead of f_p's estimate, which f_p still learns as a label.
+Some of what the estimators rebuild is beyond what the student can sense (the spring force acts
+before the robot has moved; docs/experiments/2026-12-18-student-force-estimate.md).
+``unsensed_index`` names those positions of the teacher's input: the policy reads them at the
+teacher's mean (0 after its normaliser) instead of the estimate, which the estimator still learns
+as a label.
 
 :class:`EERootStudent` is an rsl-rl ``MLPModel`` (``class_name: "ceer_rl.student:EERootStudent"``)
 whose ``obs_groups`` set lists the student's inputs; the groups it estimates travel in the rollout
@@ -62,16 +63,20 @@ class EERootStudent(MLPModel):
             self.input_slices[g] = slice(start, start + int(obs[g].shape[-1]))
             start += int(obs[g].shape[-1])
         self.input_normalizer = EmpiricalNormalization(start) if obs_normalization else nn.Identity()
-        # 1 where the policy reads its input, 0 at the unsensed positions of ``privileged`` (in the
-        # teacher's normalised units: its mean); not saved, the config says it
-        privileged_dim, offset = self.teacher_dims["privileged"], TEACHER_GROUPS.index("privileged")
-        offset = sum(self.teacher_dims[g] for g in TEACHER_GROUPS[:offset])
+        # 1 where the policy reads its input, 0 at the unsensed positions of the estimated groups
+        # (in the teacher's normalised units: its mean); not saved, the config says it
+        estimated, start = set(), 0
+        for g in TEACHER_GROUPS:
+            if g in ESTIMATOR_INPUTS:
+                estimated.update(range(start, start + self.teacher_dims[g]))
+            start += self.teacher_dims[g]
         unsensed = sorted({int(i) for i in (unsensed_index or [])})
-        if any(not 0 <= i < privileged_dim for i in unsensed):
-            raise ValueError(f"EERootStudent: unsensed_index {unsensed} reaches outside privileged's "
-                             f"{privileged_dim} values")
-        sensed = torch.ones(sum(self.teacher_dims.values()))
-        sensed[[offset + i for i in unsensed]] = 0.0
+        if not set(unsensed) <= estimated:
+            raise ValueError(f"EERootStudent: unsensed_index {sorted(set(unsensed) - estimated)} are not positions "
+                             f"of an estimated group ({', '.join(ESTIMATOR_INPUTS)}) in the teacher's "
+                             f"{start} inputs")
+        sensed = torch.ones(start)
+        sensed[unsensed] = 0.0
         self.unsensed_index = unsensed
         self.register_buffer("sensed", sensed, persistent=False)
         self.estimators = nn.ModuleDict({

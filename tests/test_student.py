@@ -108,7 +108,8 @@ def test_the_policy_reads_the_teachers_mean_where_the_student_cannot_sense(obs, 
     labelling teacher (true groups) still reads those inputs, and f_p still learns them."""
     layout = {t["term"]: t for t in track_env.observation_layout()["privileged"]}
     force = range(layout["external_force"]["start"], layout["external_force"]["stop"])
-    student = _student(obs, unsensed_index=list(force))
+    privileged_at = 58 + 151  # after ref_joints and proprio in the teacher's input
+    student = _student(obs, unsensed_index=[privileged_at + i for i in force])
     student.load_teacher(load_checkpoint(ROOT / "checkpoints" / "teacher" / "model.pt")["actor_state_dict"])
     student.update_normalization(obs)
     bias = student.estimators["privileged"][-1].bias  # f_p's output layer
@@ -124,23 +125,27 @@ def test_the_policy_reads_the_teachers_mean_where_the_student_cannot_sense(obs, 
         start = student.teacher_dims["ref_joints"] + student.teacher_dims["proprio"]
         pushed[:, start + force.start:start + force.stop] += 3.0  # the teacher reads the true force
         assert not torch.allclose(student.action_mean(pushed), student.action_mean(true_in))
-    with pytest.raises(ValueError, match="unsensed_index .* reaches outside privileged's 133 values"):
-        _student(obs, unsensed_index=[133])
+    with pytest.raises(ValueError, match=r"unsensed_index \[60, 342\] are not positions of an estimated group"):
+        _student(obs, unsensed_index=[0, 60, 342])  # 60: proprio, which the student observes
 
 
 def test_unsensed_terms_are_named_in_the_config_and_resolved_in_the_envs_layout(track_env):
     from ceer_rl.rsl_adapter import resolve_unsensed_terms
 
-    layout = {t["term"]: t for t in track_env.observation_layout()["privileged"]}
+    full = track_env.observation_layout()
+    layout = {t["term"]: t for t in full["privileged"]}
+    ref = {t["term"]: t for t in full["ref_joints"]}
     cfg = {"actor": {"class_name": "ceer_rl.student:EERootStudent",
-                     "unsensed_terms": ["external_force", "impedance_vel"]}}
+                     "unsensed_terms": ["external_force", "impedance_vel", "ref_joint_vel"]}}
     out = resolve_unsensed_terms(cfg, track_env)
     assert "unsensed_terms" not in out["actor"] and cfg["actor"]["unsensed_terms"]  # a copy; the input is kept
-    want = [*range(layout["external_force"]["start"], layout["external_force"]["stop"]),
-            *range(layout["impedance_vel"]["start"], layout["impedance_vel"]["stop"])]
-    assert out["actor"]["unsensed_index"] == want and len(want) == 18
-    with pytest.raises(ValueError, match=r"unsensed_terms: \['force'\] are not terms of this task's privileged group"):
-        resolve_unsensed_terms({"actor": {**cfg["actor"], "unsensed_terms": ["force"]}}, track_env)
+    at = 58 + 151  # privileged's offset in the teacher's input (ref_joints, proprio, privileged)
+    want = [*range(at + layout["external_force"]["start"], at + layout["external_force"]["stop"]),
+            *range(at + layout["impedance_vel"]["start"], at + layout["impedance_vel"]["stop"]),
+            *range(ref["ref_joint_vel"]["start"], ref["ref_joint_vel"]["stop"])]
+    assert out["actor"]["unsensed_index"] == want and len(want) == 9 + 9 + 29
+    with pytest.raises(ValueError, match=r"unsensed_terms: \['force', 'joint_pos_rel'\] are not terms of the groups"):
+        resolve_unsensed_terms({"actor": {**cfg["actor"], "unsensed_terms": ["force", "joint_pos_rel"]}}, track_env)
     with pytest.raises(ValueError, match="is for the student's estimators"):
         resolve_unsensed_terms({"actor": {"class_name": "MLPModel", "unsensed_terms": ["external_force"]}}, track_env)
     empty = {"actor": {"class_name": "MLPModel", "unsensed_terms": []}}

@@ -12,7 +12,7 @@ obs_groups:
 actor:
   class_name: ceer_rl.student:EERootStudent
   estimator_hidden_dims: [512, 256]
-  unsensed_terms: []      # privileged terms the policy reads at the teacher's mean, not f_p's estimate
+  unsensed_terms: []      # estimated terms the policy reads at the teacher's mean, not the estimate
 algorithm:
   class_name: ceer_rl.student:StudentPPO
   imitation: false        # stage 2: PPO (+ the estimator losses)
