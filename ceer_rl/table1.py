@@ -77,6 +77,6 @@ def format_table1(result: dict) -> str:
                      f"{b['env_steps']:,}", f"{b['train_wall_s'] / 3600:.2f}"]
             lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
-    lines.append(f"{result['episodes']} episodes per run and push mode over {len(result['motions'])} clips, "
-                 f"seed {result['seed']}")
+    lines.append(f"{result['episodes']} episodes per run and push mode on "
+                 f"{', '.join(Path(m).name for m in result['motions'])}, seed {result['seed']}")
     return "\n".join(lines)

@@ -171,3 +171,4 @@ def test_table1_reports_each_run_with_and_without_pushes_and_its_budget(tmp_path
         for pushes in ("off", "default"):
             assert row[pushes]["episodes"] == 1 and row[pushes]["eps_p_m"] > 0 and row[pushes]["jerk_rms"] > 0
     assert "| e2e-seed0 | default |" in proc.stdout
+    assert "1 episodes per run and push mode on idle_turn_270_001__A048.npz, seed 0" in proc.stdout
