@@ -20,7 +20,7 @@ from tensordict import TensorDict
 from ceer_envs.tasks import track_eval as te
 from ceer_rl.eval import load_tracking_run, make_eval_env
 from ceer_rl.export import student_policy
-from ceer_rl.student import TEACHER_GROUPS
+from ceer_rl.student import TEACHER_GROUPS, teacher_spans
 
 
 def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", episodes: int = 20, seed: int = 0,
@@ -32,10 +32,7 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
     names = te.clip_names(env)
     te.play_clips(env, [i % len(names) for i in range(episodes)])
     env.reset(seed=seed)
-    spans, start = {}, 0
-    for g in TEACHER_GROUPS:
-        spans[g] = slice(start, start + student.teacher_dims[g])
-        start += student.teacher_dims[g]
+    spans = teacher_spans(student.teacher_dims)
     estimated_groups = [g for g in TEACHER_GROUPS if g in student.estimators]
     layout = env.observation_layout()
     terms = {g: {t["term"]: slice(t["start"], t["stop"]) for t in layout[g]} for g in estimated_groups}

@@ -338,7 +338,7 @@ def make_runner(env: CeerVectorEnv, train_cfg: dict, log_dir: Path | None,
 def resolve_unsensed_terms(train_cfg: dict, env: CeerVectorEnv) -> dict:
     """A copy of ``train_cfg`` whose student actor gets, for the terms of its estimated groups that
     its ``unsensed_terms`` names, their positions in the teacher's input (``unsensed_index``)."""
-    from ceer_rl.student import ESTIMATOR_INPUTS, TEACHER_GROUPS
+    from ceer_rl.student import ESTIMATOR_INPUTS, TEACHER_GROUPS, teacher_spans
 
     cfg = copy.deepcopy(train_cfg)
     actor = cfg.get("actor", {})
@@ -348,12 +348,10 @@ def resolve_unsensed_terms(train_cfg: dict, env: CeerVectorEnv) -> dict:
     if not str(actor.get("class_name", "")).endswith("EERootStudent"):
         raise ValueError(f"algo.actor.unsensed_terms: {list(names)} is for the student's estimators "
                          f"(ceer_rl.student:EERootStudent); this actor is {actor.get('class_name')}")
-    layout, positions, offset = env.observation_layout(), {}, 0
-    for g in TEACHER_GROUPS:
-        for t in layout[g]:
-            if g in ESTIMATOR_INPUTS:
-                positions[t["term"]] = range(offset + t["start"], offset + t["stop"])
-        offset += layout[g][-1]["stop"]
+    layout = env.observation_layout()
+    spans = teacher_spans({g: layout[g][-1]["stop"] for g in TEACHER_GROUPS})
+    positions = {t["term"]: range(spans[g].start + t["start"], spans[g].start + t["stop"])
+                 for g in ESTIMATOR_INPUTS for t in layout[g]}
     unknown = [n for n in names if n not in positions]
     if unknown:
         raise ValueError(f"algo.actor.unsensed_terms: {unknown} are not terms of the groups the estimators "

@@ -37,6 +37,15 @@ ESTIMATOR_PREFIX = ("estimators.", "input_normalizer.")
 """The student's own parameters; the teacher's checkpoint has everything else."""
 
 
+def teacher_spans(dims: dict[str, int]) -> dict[str, slice]:
+    """Where each group of ``TEACHER_GROUPS`` (``dims``: its width) sits in the teacher's input."""
+    spans, start = {}, 0
+    for g in TEACHER_GROUPS:
+        spans[g] = slice(start, start + dims[g])
+        start += dims[g]
+    return spans
+
+
 class EERootStudent(MLPModel):
     """Student inputs -> estimators -> the teacher's normaliser and MLP -> actions."""
 
@@ -65,19 +74,15 @@ class EERootStudent(MLPModel):
         self.input_normalizer = EmpiricalNormalization(start) if obs_normalization else nn.Identity()
         # 1 where the policy reads its input, 0 at the unsensed positions of the estimated groups
         # (in the teacher's normalised units: its mean); not saved, the config says it
-        estimated, start = set(), 0
-        for g in TEACHER_GROUPS:
-            if g in ESTIMATOR_INPUTS:
-                estimated.update(range(start, start + self.teacher_dims[g]))
-            start += self.teacher_dims[g]
+        spans, width = teacher_spans(self.teacher_dims), sum(self.teacher_dims.values())
+        estimated = {i for g in ESTIMATOR_INPUTS for i in range(spans[g].start, spans[g].stop)}
         unsensed = sorted({int(i) for i in (unsensed_index or [])})
         if not set(unsensed) <= estimated:
             raise ValueError(f"EERootStudent: unsensed_index {sorted(set(unsensed) - estimated)} are not positions "
                              f"of an estimated group ({', '.join(ESTIMATOR_INPUTS)}) in the teacher's "
-                             f"{start} inputs")
-        sensed = torch.ones(start)
+                             f"{width} inputs")
+        sensed = torch.ones(width)
         sensed[unsensed] = 0.0
-        self.unsensed_index = unsensed
         self.register_buffer("sensed", sensed, persistent=False)
         self.estimators = nn.ModuleDict({
             target: MLP(sum(int(obs[g].shape[-1]) for g in reads), self.teacher_dims[target],
