@@ -290,6 +290,12 @@ class CeerRunner(OnPolicyRunner):
             if not hasattr(alg, "imitation"):
                 raise ValueError(f"algo.algorithm.imitation: {type(alg).__name__} has no imitation stage")
             alg.imitation = bool(algorithm["imitation"])
+        if "ppo_imitation_coef" in algorithm:
+            if not hasattr(alg, "ppo_imitation_coef"):
+                raise ValueError(f"algo.algorithm.ppo_imitation_coef: {type(alg).__name__} has no imitation loss")
+            if float(algorithm["ppo_imitation_coef"]) < 0:
+                raise ValueError(f"algo.algorithm.ppo_imitation_coef: {algorithm['ppo_imitation_coef']}; expected >= 0")
+            alg.ppo_imitation_coef = float(algorithm["ppo_imitation_coef"])
         if hasattr(alg, "entropy_coef"):  # PPO's; Distillation has a fixed rate and no entropy
             alg.schedule = algorithm.get("schedule", alg.schedule)
             alg.entropy_coef = float(algorithm.get("entropy_coef", alg.entropy_coef))

@@ -173,7 +173,9 @@ class StudentPPO(PPO):
       plus ``estimator_coef`` times the estimator losses; the critic learns the returns meanwhile,
       so that stage 2 starts with a critic of the student's own behaviour.
     * ``imitation=False`` (stage 2): PPO, then one pass of the estimator losses over the same
-      minibatches.
+      minibatches, plus ``ppo_imitation_coef`` times the imitation loss (0: none), which keeps
+      the student near the teacher where the teacher's answer can be learnt while PPO finds its
+      own where it cannot (a kick the student senses late).
 
     The teacher is a frozen copy of the student's policy as it was initialised from the teacher's
     checkpoint (:meth:`init_from_teacher`), fed the true groups; checkpoints keep it
@@ -181,7 +183,7 @@ class StudentPPO(PPO):
     """
 
     def __init__(self, actor, critic, storage, imitation: bool = False, imitation_coef: float = 1.0,
-                 estimator_coef: float = 1.0, **kwargs) -> None:
+                 estimator_coef: float = 1.0, ppo_imitation_coef: float = 0.0, **kwargs) -> None:
         if not isinstance(actor, EERootStudent):
             raise ValueError(f"StudentPPO: the actor is a {type(actor).__name__}; expected "
                              "ceer_rl.student:EERootStudent")
@@ -189,6 +191,9 @@ class StudentPPO(PPO):
         self.imitation = bool(imitation)
         self.imitation_coef = float(imitation_coef)
         self.estimator_coef = float(estimator_coef)
+        self.ppo_imitation_coef = float(ppo_imitation_coef)
+        if self.ppo_imitation_coef < 0:
+            raise ValueError(f"algo.algorithm.ppo_imitation_coef: {ppo_imitation_coef}; expected >= 0")
         self.teacher = self._frozen_copy(self._raw_actor)
 
     @staticmethod
@@ -224,6 +229,13 @@ class StudentPPO(PPO):
         nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
         self.optimizer.step()
 
+    def _imitation_loss(self, obs: TensorDict, est: dict[str, torch.Tensor]) -> torch.Tensor:
+        """Mean squared distance of the student's mean action (on its estimates ``est``) to the
+        labelling teacher's (on the true groups)."""
+        with torch.no_grad():
+            target = self.teacher.action_mean(self.teacher.true_teacher_input(obs))
+        return torch.mean((self.actor.student_action_mean(obs, est) - target) ** 2)
+
     def _mean(self, sums: dict[str, float], n: int) -> dict[str, float]:
         return {k: v / max(n, 1) for k, v in sums.items()}
 
@@ -232,10 +244,8 @@ class StudentPPO(PPO):
         n = 0
         for batch in self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
             obs = batch.observations
-            with torch.no_grad():
-                target = self.teacher.action_mean(self.teacher.true_teacher_input(obs))
             est = self.actor.estimates(obs)  # once: for the action and for the estimator losses
-            imitation = torch.mean((self.actor.student_action_mean(obs, est) - target) ** 2)
+            imitation = self._imitation_loss(obs, est)
             estimator, parts = self._estimator_losses(obs, est)
             value = (batch.returns - self.critic(obs)).pow(2).mean()
             self._step(self.imitation_coef * imitation + self.estimator_coef * estimator
@@ -253,8 +263,15 @@ class StudentPPO(PPO):
         sums: dict[str, float] = {}
         n = 0
         for batch in self.storage.mini_batch_generator(self.num_mini_batches, 1):
-            estimator, parts = self._estimator_losses(batch.observations)
-            self._step(self.estimator_coef * estimator)
+            obs = batch.observations
+            est = self.actor.estimates(obs)
+            estimator, parts = self._estimator_losses(obs, est)
+            loss = self.estimator_coef * estimator
+            if self.ppo_imitation_coef > 0:
+                imitation = self._imitation_loss(obs, est)
+                loss = loss + self.ppo_imitation_coef * imitation
+                parts = {**parts, "imitation": imitation.item()}
+            self._step(loss)
             for k, v in parts.items():
                 sums[k] = sums.get(k, 0.0) + v
             n += 1

@@ -273,3 +273,33 @@ def test_the_student_algorithm_needs_the_student_model(obs):
     critic = MLPModel(obs, {"critic": ["proprio"]}, "critic", 1, [8])
     with pytest.raises(ValueError, match="expected ceer_rl.student:EERootStudent"):
         StudentPPO(actor, critic, RolloutStorage("rl", 4, 2, obs, [29], "cpu"))
+
+
+def test_stage_2_keeps_the_imitation_loss_when_weighted(tmp_path):
+    """``ppo_imitation_coef`` > 0: stage 2's pass after PPO also learns the teacher's actions
+    (logged as Loss/imitation in the PPO iterations); the default 0 logs none there (above)."""
+    run = tmp_path / "student"
+    done = _train_student(run, 3, "algo.algorithm.ppo_imitation_coef=0.5")
+    assert done.returncode == 0, done.stderr[-2000:]
+    curve = {k: sorted(v) for k, v in _losses(run).items()}
+    assert curve["Loss/imitation"] == [0, 1, 2] and curve["Loss/surrogate"] == [2]
+    assert curve["Loss/estimator_privileged"] == [0, 1, 2]
+
+
+def test_a_negative_ppo_imitation_coef_is_refused(obs):
+    from rsl_rl.storage import RolloutStorage
+
+    from ceer_rl.rsl_adapter import CeerRunner
+    from ceer_rl.student import StudentPPO
+
+    critic = MLPModel(obs, {"critic": ["proprio"]}, "critic", 1, [8])
+    storage = RolloutStorage("rl", 4, 2, obs, [29], "cpu")
+    with pytest.raises(ValueError, match=r"ppo_imitation_coef: -0.1; expected >= 0"):
+        StudentPPO(_student(obs), critic, storage, ppo_imitation_coef=-0.1)
+    alg = StudentPPO(_student(obs), critic, storage)
+    runner = CeerRunner.__new__(CeerRunner)
+    runner.alg = alg
+    with pytest.raises(ValueError, match=r"ppo_imitation_coef: -1; expected >= 0"):
+        runner.apply_algorithm_settings({"ppo_imitation_coef": -1}, set_learning_rate=False)
+    runner.apply_algorithm_settings({"ppo_imitation_coef": 0.25}, set_learning_rate=False)
+    assert alg.ppo_imitation_coef == 0.25

@@ -17,5 +17,6 @@ algorithm:
   class_name: ceer_rl.student:StudentPPO
   imitation: false        # stage 2: PPO (+ the estimator losses)
   imitation_coef: 1.0
+  ppo_imitation_coef: 0.0  # stage 2: weight of the imitation loss in the pass after PPO
   estimator_coef: 1.0
   learning_rate: 1.0e-5
