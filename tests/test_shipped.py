@@ -6,8 +6,6 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-VOLATILE = ("wall_s", "policy", "motions")
-"""Fields of results.json that name the machine's paths or time, not the policy's behaviour."""
 
 
 @pytest.mark.slow
@@ -18,21 +16,36 @@ def test_the_shipped_teacher_reproduces_its_cards_seed_3_evaluation():
     expected = next(r for r in card["eval"] if r["seed"] == 3)
     result = json.loads(json.dumps(evaluate_tracking(ROOT / "checkpoints" / "teacher", split_clips("held_out"),
                                                      "default", episodes=45, seed=3, num_envs=45)))
-    # every field the card has (metrics reported since, e.g. root tracking, come on top)
-    assert {k: _without_new(result[k]) for k in expected if k not in VOLATILE} == \
-        {k: v for k, v in expected.items() if k not in VOLATILE}
+    _assert_reproduces(result, expected)
     # the shipped teacher tracks in place: its pelvis lags the root target (docs/experiments/2026-12-17-root-target.md)
-    assert result["root_frames"] > 0 and result["root_disp_err_m"] == pytest.approx(0.7096, abs=1e-3)
+    assert result["root_frames"] > 0 and result["root_disp_err_m"] == pytest.approx(0.7096, rel=0.03)
 
 
-NEW_FIELDS = ("root_frames", "root_disp_err_m", "root_yaw_err_rad")
+SAME = ("episodes", "pushes", "seed")
+"""Fields that name what was evaluated: equal on every machine."""
+RELATIVE = {"frames": 0.02, "ee_pos_rmse_m": 0.03, "ee_pos_std_m": 0.05, "ee_rot_err_rad": 0.03,
+            "ee_rot_std_rad": 0.05, "ee_jerk_rms": 0.05, "joint_rmse_rad": 0.03,
+            "root_disp_err_m": 0.03, "root_yaw_err_rad": 0.03}
+"""Metrics and how far (relative) they may move from the card's. The simulation is deterministic on
+one machine, but floating point differs between CPUs (an AMD EPYC gives the teacher's seed-3
+evaluation ee_pos_rmse_m 0.05887 against the card's 0.05908, ee_jerk_rms 161.3 against 159.7, one
+fall at 52.3 s instead of 59.0 s) and the trajectories drift apart once a push lands differently."""
+FALLS_SLACK = 2
+"""Episodes that may end differently (fall or not) from the card's."""
 
 
-def _without_new(value):
-    """A result's field without the metrics reported since the card was written (per clip too)."""
-    if isinstance(value, dict):
-        return {k: _without_new(v) for k, v in value.items() if k not in NEW_FIELDS}
-    return value
+def _falls(result):
+    return sum(n for end, n in result["ends"].items() if end != "clip_end")
+
+
+def _assert_reproduces(result, card_eval):
+    """The evaluation `result` matches `card_eval` (a card's results.json) to what a different CPU
+    allows: the same clips and seed, every metric within RELATIVE, the falls within FALLS_SLACK."""
+    assert {k: result[k] for k in SAME} == {k: card_eval[k] for k in SAME}
+    for key, rel in RELATIVE.items():
+        if key in card_eval:
+            assert result[key] == pytest.approx(card_eval[key], rel=rel), key
+    assert abs(_falls(result) - _falls(card_eval)) <= FALLS_SLACK, (result["ends"], card_eval["ends"])
 
 
 @pytest.mark.slow
@@ -44,8 +57,7 @@ def test_the_shipped_student_reproduces_its_cards_evaluation():
     result = json.loads(json.dumps(evaluate_tracking(ROOT / "checkpoints" / "student", [Path(m) for m in
                                                      expected["motions"]], "off", episodes=expected["episodes"],
                                                      seed=expected["seed"], num_envs=16)))
-    assert {k: result[k] for k in expected if k not in VOLATILE} == \
-        {k: v for k, v in expected.items() if k not in VOLATILE}
+    _assert_reproduces(result, expected)
 
 
 def test_the_shipped_students_onnx_file_is_its_checkpoint():
