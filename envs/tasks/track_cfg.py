@@ -57,6 +57,10 @@ class MotionCfg:
     ahead of the robot's pelvis horizontally (m); beyond, the clip's placement is dragged along."""
     root_leash_rad: float = 0.8
     """The same for heading (rad)."""
+    root_kick_release_s: float = 0.0
+    """For this long after a pelvis kick (s), the root target is re-placed at the robot's pelvis
+    at every step: where the kick threw the robot is not asked back, only the clip's own travel
+    from where it recovered. 0: never (the kick's displacement stays a lag to walk back)."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.bin_uniform_ratio <= 1.0:
@@ -66,6 +70,9 @@ class MotionCfg:
                              "expected positive lengths (m, rad)")
         if not self.bin_s > 0:
             raise ValueError(f"task.motion.bin_s: {self.bin_s}; expected a positive length (s)")
+        if not self.root_kick_release_s >= 0:
+            raise ValueError(f"task.motion.root_kick_release_s: {self.root_kick_release_s}; expected a duration "
+                             ">= 0 (s)")
 
 
 @dataclass
