@@ -12,6 +12,10 @@
                                                           (f_q's and f_p's normalised errors on clips)
   ceer-eval scorecard --policy STUDENT [--episodes-per-clip N] [--out DIR] [--benchmarks FILE] [--media DIR]
                                                           (the student's acceptance numbers, ceer_rl.scorecard)
+  ceer-eval compare --policies PATH... [--split held_out | --motions PATH...] [--pushes P]
+                    [--seeds S...] [--episodes N] [--num-envs N] [--out DIR]
+                                                          (policies on the same episodes, seeds pooled;
+                                                           resumable: ceer_rl.compare)
   ceer-eval bins --policy PATH [--top N] [--out DIR]       (where a run starts its episodes)
   ceer-eval pull --policy PATH --motions CLIP [--point torso|left_hand|right_hand] [--force-n F]
                  [--on-s T0] [--off-s T1] [--directions K] [--per-direction M] [--out DIR]
@@ -317,6 +321,17 @@ def main(argv: list[str] | None = None) -> int:
     sc.add_argument("--out", type=Path, default=Path("eval_out/scorecard"))
     sc.add_argument("--benchmarks", type=Path, default=None, metavar="FILE", help="also write the report into FILE")
     sc.add_argument("--media", type=Path, default=None, metavar="DIR", help="an MP4 and a plot of one episode here")
+    cp = sub.add_parser("compare", help="policies side by side on the same clips, pushes and seeds (pooled)")
+    cp.add_argument("--policies", type=Path, nargs="+", required=True, help="checkpoints or run folders")
+    cp_clips = cp.add_mutually_exclusive_group()
+    cp_clips.add_argument("--motions", type=Path, nargs="+")
+    cp_clips.add_argument("--split", choices=SPLITS, default="held_out")
+    cp.add_argument("--pushes", choices=PUSH_MODES, default="default")
+    cp.add_argument("--seeds", type=int, nargs="+", default=[0])
+    cp.add_argument("--episodes", type=int, default=24, help="per policy and seed")
+    cp.add_argument("--num-envs", type=int, default=24, help="worlds simulated at once")
+    cp.add_argument("--out", type=Path, default=Path("eval_out/compare"),
+                    help="per-seed results (a rerun resumes from them) and compare.json")
     b = sub.add_parser("bins", help="which clips a tracking run starts its episodes in (a checkpoint's adaptive bins)")
     b.add_argument("--policy", type=Path, required=True)
     b.add_argument("--top", type=int, default=10, help="clips listed, by share of episodes")
@@ -357,6 +372,11 @@ def main(argv: list[str] | None = None) -> int:
             return result
 
         return _report(card, format_scorecard, None)
+    if args.cmd == "compare":
+        from ceer_rl.compare import compare, format_compare
+
+        return _report(lambda: compare(args.policies, args.motions or split_clips(args.split), args.pushes, args.seeds,
+                                       args.episodes, args.num_envs, args.out), format_compare, None)
     if args.cmd == "table1":
         from ceer_rl.table1 import format_table1, table1
 
