@@ -101,6 +101,8 @@ class TrackRewardsCfg(RewardWeights):
     """The pelvis's heading against the root target's (exp, sigma 0.5 rad): turn with the clip."""
     anchor_pos: float = 0.5
     anchor_rot: float = 0.5
+    pelvis_height: float = 0.0
+    """The pelvis's height against the reference's (exp, sigma 0.05 m): no crouching."""
     joint_pos: float = 0.5
     foot_contact: float = 0.2
     foot_slip: float = -0.2
