@@ -17,6 +17,7 @@ task:
     - anchor_orientation
     root_leash_m: 1.0
     root_leash_rad: 0.8
+    root_kick_release_s: 0.0
   forces:
     enabled: true
     mode_probs:
@@ -69,6 +70,7 @@ task:
     root_yaw: 0.0
     anchor_pos: 0.5
     anchor_rot: 0.5
+    pelvis_height: 0.0
     joint_pos: 0.5
     foot_contact: 0.2
     foot_slip: -0.2
