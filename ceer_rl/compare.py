@@ -78,7 +78,7 @@ def compare(policies: list[Path], motions: list[Path], pushes: str, seeds: list[
     total, done = len(policies) * len(seeds), 0
     rows = []
     for i, policy in enumerate(policies):
-        per_seed = []
+        per_seed, falls_per_seed = [], []
         for seed in seeds:
             settings = {**common, "policy": str(policy), "seed": seed}
             path = out_dir / _folder_name(i, policy) / f"seed_{seed}.json"
@@ -96,8 +96,9 @@ def compare(policies: list[Path], motions: list[Path], pushes: str, seeds: list[
             log(f"[compare {done}/{total}] {policy} seed {seed}: {falls} of {result['episodes']} fell, "
                 f"eps_p {result['ee_pos_rmse_m']:.4f} m ({how})")
             per_seed.append(result)
+            falls_per_seed.append(falls)
         pooled = pool_results(per_seed)
-        pooled["falls_per_seed"] = [round(r["fall_rate"] * r["episodes"]) for r in per_seed]
+        pooled["falls_per_seed"] = falls_per_seed
         rows.append({"policy": str(policy), **pooled})
     first = rows[0]
     for row in rows:

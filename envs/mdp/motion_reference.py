@@ -234,7 +234,6 @@ class MotionReference(Component):
         pos, yaw = place_planar(self.placement[ids], fr.body_pos_w[:, 0], math_np.yaw_from_quat(fr.body_quat_w[:, 0]))
         self.root_target_pos_w[ids], self.root_target_yaw[ids] = pos, yaw
 
-
     def _leashes(self) -> tuple[np.ndarray, np.ndarray]:
         """Each world's leash now (m, rad; (N,) each): zero within ``kick_release_s`` of a kick."""
         released = self.since_kick_s < self.kick_release_s
