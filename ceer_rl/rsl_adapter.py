@@ -16,7 +16,9 @@ for the student's model and algorithm (rsl-rl subclasses).
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import io
 import os
 import pickle
 import re
@@ -477,7 +479,8 @@ def load_policy(checkpoint: Path, env: CeerVectorEnv, train_cfg: dict):
         raise ValueError("load_policy: train_cfg is a Distillation config; pass the run's PPO config (its actor "
                          "is the distilled student's network)")
     state = load_checkpoint(checkpoint)
-    runner = make_runner(env, train_cfg, log_dir=None)
+    with contextlib.redirect_stdout(io.StringIO()):   # rsl-rl prints the networks; evaluation does not need them
+        runner = make_runner(env, train_cfg, log_dir=None)
     runner.alg.load({"actor_state_dict": policy_state_dict(state, where=str(checkpoint))}, {"actor": True}, True)
     policy = runner.get_inference_policy()
 
