@@ -60,7 +60,7 @@ def test_the_shipped_student_reproduces_its_cards_evaluation():
     _assert_reproduces(result, expected)
 
 
-def test_the_shipped_students_onnx_file_is_its_checkpoint():
+def test_the_shipped_students_onnx_file_is_its_checkpoint(capsys):
     """policy.onnx and model.pt of checkpoints/student compute the same actions (to 1e-5) on inputs
     from the student's own statistics, and the file carries the deployment contract."""
     from ceer_rl.deploy.contract import StudentContract
@@ -68,6 +68,7 @@ def test_the_shipped_students_onnx_file_is_its_checkpoint():
 
     folder = ROOT / "checkpoints" / "student"
     model, meta = student_policy(folder)
+    assert "Linear(" not in capsys.readouterr().out  # loading it does not print rsl-rl's networks
     contract = StudentContract.read(folder / "policy.onnx")
     assert list(contract.joint_names) == meta["joint_names"] and contract.policy_hz == 50
     assert onnx_difference(model, meta, folder / "policy.onnx", samples=16, seed=1) <= TOLERANCE

@@ -303,3 +303,129 @@ def test_a_negative_ppo_imitation_coef_is_refused(obs):
         runner.apply_algorithm_settings({"ppo_imitation_coef": -1}, set_learning_rate=False)
     runner.apply_algorithm_settings({"ppo_imitation_coef": 0.25}, set_learning_rate=False)
     assert alg.ppo_imitation_coef == 0.25
+
+
+def _student_ppo(obs, **kw):
+    from rsl_rl.storage import RolloutStorage
+
+    from ceer_rl.student import StudentPPO
+
+    torch.manual_seed(0)
+    actor = _student(obs)
+    actor.update_normalization(obs)
+    critic = MLPModel(obs, {"critic": ["proprio"]}, "critic", 1, [8])
+    return StudentPPO(actor, critic, RolloutStorage("rl", 4, 2, obs, [29], "cpu"), learning_rate=1e-5,
+                      **{"estimator_learning_rate": 1e-3, **kw})
+
+
+def test_the_estimators_have_their_own_optimiser_and_learn_their_loss_alone(obs):
+    """PPO's optimiser (its adaptive rate, its clip) holds the policy and the critic, the estimators'
+    own optimiser holds f_q and f_p; the policy's losses never reach the estimators."""
+    alg = _student_ppo(obs, estimator_learning_rate=2e-3)
+    policy = {id(p) for g in alg.optimizer.param_groups for p in g["params"]}
+    own = {id(p) for g in alg.estimator_optimizer.param_groups for p in g["params"]}
+    names = {id(p): n for n, p in alg.actor.named_parameters()}
+    assert {names[i] for i in own if i in names} == {n for n in names.values() if n.startswith("estimators.")}
+    assert not policy & own and policy | own >= set(names) | {id(p) for p in alg.critic.parameters()}
+    assert alg.estimator_optimizer.param_groups[0]["lr"] == 2e-3 and alg.optimizer.param_groups[0]["lr"] == 1e-5
+    # the imitation loss moves the policy, not the estimators
+    alg._imitation_loss(obs, alg.actor.estimates(obs)).backward()
+    grads = {n for n, p in alg.actor.named_parameters() if p.grad is not None and p.grad.abs().sum() > 0}
+    assert grads and not any(n.startswith("estimators.") for n in grads)
+    # a schedule's rate (stage 2's, or PPO's adaptive one) is the policy's; the estimators keep theirs
+    from ceer_rl.rsl_adapter import CeerRunner
+
+    runner = CeerRunner.__new__(CeerRunner)
+    runner.alg = alg
+    runner.apply_algorithm_settings({"learning_rate": 3e-4}, set_learning_rate=True)
+    assert alg.optimizer.param_groups[0]["lr"] == 3e-4 and alg.estimator_optimizer.param_groups[0]["lr"] == 2e-3
+
+
+def test_the_estimators_optimiser_lowers_their_loss_on_a_fixed_batch_at_its_own_rate(obs):
+    """Stage 2's policy rate is 1e-5; the estimators' steps go at their own rate."""
+    alg = _student_ppo(obs)
+    assert alg.actor.detach_estimates
+    policy_before = alg.actor.mlp[0].weight.detach().clone()
+    first = None
+    for _ in range(60):
+        loss, _ = alg._estimator_losses(obs)
+        first = loss.item() if first is None else first
+        alg._step(None, loss)
+    assert alg._estimator_losses(obs)[0].item() < 0.3 * first
+    torch.testing.assert_close(alg.actor.mlp[0].weight, policy_before)  # no policy step without a policy loss
+
+
+def test_the_estimators_optimiser_state_is_saved_and_resumed(obs, capsys):
+    alg = _student_ppo(obs)
+    for _ in range(3):
+        alg._step(alg._imitation_loss(obs, alg.actor.estimates(obs)), alg._estimator_losses(obs)[0])
+    saved = alg.save()
+    assert saved["estimator_optimizer_state_dict"]["state"]  # Adam's moments
+    again = _student_ppo(obs, estimator_learning_rate=5e-4)  # a resumed run with another rate: the config's
+    assert again.load(saved, None, True)
+    moments = again.estimator_optimizer.state_dict()["state"]
+    for k, v in saved["estimator_optimizer_state_dict"]["state"].items():
+        torch.testing.assert_close(moments[k]["exp_avg"], v["exp_avg"])
+    assert again.estimator_optimizer.param_groups[0]["lr"] == 5e-4
+    for k, v in saved["actor_state_dict"].items():
+        torch.testing.assert_close(again.actor.state_dict()[k], v)
+    # a checkpoint of the other layout (one optimiser): the models and the iteration load, the optimizer
+    # state starts fresh
+    one = _student_ppo(obs, estimator_learning_rate=None)
+    one._step(one._imitation_loss(obs, one.actor.estimates(obs)), one._estimator_losses(obs)[0])
+    fresh = _student_ppo(obs)
+    assert fresh.load(one.save(), None, True)
+    assert "is of one optimiser, this run has two" in capsys.readouterr().out
+    assert not fresh.optimizer.state_dict()["state"] and not fresh.estimator_optimizer.state_dict()["state"]
+    f_p = fresh.actor.estimators["privileged"][0].weight
+    torch.testing.assert_close(f_p, one.actor.estimators["privileged"][0].weight)
+    assert _student_ppo(obs, estimator_learning_rate=None).load(saved, None, True)
+    assert "is of two optimisers, this run has one" in capsys.readouterr().out
+
+
+def test_without_an_estimator_rate_one_optimiser_holds_everything(obs):
+    """``estimator_learning_rate: null`` (the shipped student's recipe): PPO's optimiser holds the
+    estimators too, and the imitation loss reaches them."""
+    alg = _student_ppo(obs, estimator_learning_rate=None)
+    assert alg.estimator_optimizer is None and not alg.actor.detach_estimates
+    held = {id(p) for g in alg.optimizer.param_groups for p in g["params"]}
+    assert {id(p) for p in alg.actor.estimator_parameters()} <= held
+    alg._imitation_loss(obs, alg.actor.estimates(obs)).backward()
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in alg.actor.estimator_parameters())
+    assert "estimator_optimizer_state_dict" not in alg.save()
+
+
+@pytest.mark.parametrize("field, value, expected", [
+    ("estimator_learning_rate", 0.0, r"> 0 \(its own optimiser\) or null"), ("estimator_max_grad_norm", -1.0, "> 0"),
+    ("estimator_coef", -0.5, ">= 0")])
+def test_bad_estimator_settings_are_refused(obs, field, value, expected):
+    with pytest.raises(ValueError, match=rf"algo.algorithm.{field}: {value}; expected {expected}"):
+        _student_ppo(obs, **{field: value})
+
+
+def test_the_estimators_own_optimiser_trains_and_resumes_in_both_stages(tmp_path):
+    """``experiment=student_estimator_optimiser``: both optimisers' states are saved; a run resumed in
+    stage 1 and in stage 2 goes on with them; the estimators move in stage 2 at their own rate
+    (PPO's there is 1e-5)."""
+    run = tmp_path / "student"
+    rate = "algo.algorithm.estimator_learning_rate=0.002"
+    first = _train_student(run, 1, rate)
+    assert first.returncode == 0, first.stderr[-2000:]
+    saved = load_checkpoint(run / "model_0.pt")
+    assert saved["estimator_optimizer_state_dict"]["param_groups"][0]["lr"] == 0.002
+    estimators = {k for k in saved["actor_state_dict"] if k.startswith("estimators.")}
+    own = [i for g in saved["estimator_optimizer_state_dict"]["param_groups"] for i in g["params"]]
+    assert len(own) == len(estimators)  # (the partition itself: test_the_estimators_have_their_own_optimiser...)
+    second = _train_student(run, 4, rate)  # resumed in stage 1, into stage 2 from iteration 2
+    assert second.returncode == 0 and "(1 iterations done)" in second.stdout, second.stderr[-2000:]
+    assert "optimizer state starts fresh" not in second.stdout
+    third = _train_student(run, 5, rate)  # resumed in the middle of stage 2
+    assert third.returncode == 0 and "iterations 4..5: phase 1 (from iteration 2)" in third.stdout, third.stderr[-2000:]
+    curve = {k: sorted(v) for k, v in _losses(run).items()}
+    assert curve["Loss/imitation"] == [0, 1] and curve["Loss/estimator_privileged"] == [0, 1, 2, 3, 4]
+    before, after = load_checkpoint(run / "model_3.pt"), load_checkpoint(run / "model_4.pt")
+    assert after["optimizer_state_dict"]["param_groups"][0]["lr"] <= 1e-5 * 1.5 ** 1 + 1e-12  # PPO's (adaptive)
+    assert after["estimator_optimizer_state_dict"]["param_groups"][0]["lr"] == 0.002
+    step = (after["actor_state_dict"]["estimators.privileged.0.weight"]
+            - before["actor_state_dict"]["estimators.privileged.0.weight"]).abs().max().item()
+    assert step > 1e-4  # Adam's step is about the rate; at PPO's 1e-5 it could not be
