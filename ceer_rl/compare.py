@@ -9,7 +9,7 @@ behaviour differ by less than their seed-to-seed noise, which is why one seed ne
 
 Every (policy, seed) evaluation is written to ``OUT/<i>_<policy>/seed_<s>.json`` as it finishes
 (atomically), so an interrupted comparison resumes where it stopped when run again; a file left
-by other settings (clips, pushes, episodes, worlds) is an error rather than mixed in.
+by other settings (clips, pushes, episodes, worlds, ``--true-groups``) is an error rather than mixed in.
 ``OUT/compare.json`` holds the pooled result.
 """
 
@@ -69,12 +69,15 @@ def _cached(path: Path, settings: dict) -> dict | None:
 
 
 def compare(policies: list[Path], motions: list[Path], pushes: str, seeds: list[int], episodes: int,
-            num_envs: int, out_dir: Path, log: Callable[[str], None] = print) -> dict:
+            num_envs: int, out_dir: Path, log: Callable[[str], None] = print,
+            true_groups: tuple[str, ...] = ()) -> dict:
     """Evaluate every policy on every seed (resuming from ``out_dir``) and pool; see the module docstring."""
     from ceer_rl.eval import evaluate_tracking
 
     _check_inputs(policies, seeds, episodes, num_envs)
     common = {"motions": [str(m) for m in motions], "pushes": pushes, "episodes": episodes, "num_envs": num_envs}
+    if true_groups:  # (absent otherwise: earlier results stay valid)
+        common["true_groups"] = list(true_groups)
     total, done = len(policies) * len(seeds), 0
     rows = []
     for i, policy in enumerate(policies):
@@ -86,7 +89,7 @@ def compare(policies: list[Path], motions: list[Path], pushes: str, seeds: list[
             done += 1
             if result is None:
                 t0 = time.perf_counter()
-                result = evaluate_tracking(policy, motions, pushes, episodes, seed, num_envs)
+                result = evaluate_tracking(policy, motions, pushes, episodes, seed, num_envs, true_groups=true_groups)
                 result["compare_settings"] = settings
                 write_json_atomic(path, result)
                 how = f"{time.perf_counter() - t0:.0f} s"
@@ -111,8 +114,9 @@ def compare(policies: list[Path], motions: list[Path], pushes: str, seeds: list[
 def format_compare(result: dict) -> str:
     cols = ("episodes", "falls", "fall rate (95%)", "falls per seed", "z vs first", "ee_pos_rmse_m",
             "ee_rot_err_rad", "ee_jerk_rms")
+    true = f", the policies reading {' and '.join(result['true_groups'])} true" if result.get("true_groups") else ""
     lines = [f"pushes {result['pushes']}, seeds {', '.join(map(str, result['seeds']))}, "
-             f"{result['episodes']} episodes per seed", "",
+             f"{result['episodes']} episodes per seed{true}", "",
              "| policy | " + " | ".join(cols) + " |", "|---|" + "---:|" * len(cols)]
     for r in result["policies"]:
         lo, hi = r["fall_rate_ci95"]

@@ -6,6 +6,8 @@
   ceer-eval tracking --policy STUDENT --commands FILE.csv... [--pushes off|kicks] ...
                                                           (command files played to a student)
   ceer-eval tracking ... [--video DIR [--video-episodes N]] [--plots DIR]   (MP4s and PNGs of the episodes)
+  ceer-eval tracking --policy STUDENT ... --true-groups privileged [ref_joints]
+                                                          (its policy on the true groups: the estimators' share)
   ceer-eval table1 --runs RUN... [--split held_out | --motions PATH...] [--episodes N] [--out DIR]
                                                           (Table I: each run with and without pushes)
   ceer-eval estimators --policy STUDENT [--split held_out | --motions PATH...] [--pushes P] [--out DIR]
@@ -13,7 +15,7 @@
   ceer-eval scorecard --policy STUDENT [--episodes-per-clip N] [--out DIR] [--benchmarks FILE] [--media DIR]
                                                           (the student's acceptance numbers, ceer_rl.scorecard)
   ceer-eval compare --policies PATH... [--split held_out | --motions PATH...] [--pushes P]
-                    [--seeds S...] [--episodes N] [--num-envs N] [--out DIR]
+                    [--seeds S...] [--episodes N] [--num-envs N] [--out DIR] [--true-groups GROUP...]
                                                           (policies on the same episodes, seeds pooled;
                                                            resumable: ceer_rl.compare)
   ceer-eval bins --policy PATH [--top N] [--out DIR]       (where a run starts its episodes)
@@ -73,11 +75,15 @@ from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of
 from ceer_rl.media import EpisodeMedia, MediaRequest, write_media
 from ceer_rl.metrics import EpisodeTrace, markdown_table, summarize_by_clip
 from ceer_rl.rsl_adapter import latest_checkpoint, load_policy
+from ceer_rl.student import ESTIMATOR_INPUTS
 
 TRACKING_TASKS = ("CEER/G1Track-v0", "CEER/G1EERoot-v0")
 ROOT_COMMAND = [COLUMNS.index(c) for c in ("root_x", "root_y", "root_yaw")]
 """The command's root motion (``ceer_envs.command``): what root tracking is measured against."""
 PUSH_MODES = te.PUSH_MODES
+TRUE_GROUPS = tuple(ESTIMATOR_INPUTS)
+TRUE_GROUPS_HELP = ("a student's policy reads these estimated groups true, as the teacher does: what perfect "
+                    "estimators would buy")
 
 
 def resolve_policy(path: Path) -> tuple[Path, Path]:
@@ -173,13 +179,15 @@ def require_student(ckpt: Path, cfg: DictConfig, what: str) -> None:
 
 def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: str = "default",
                       episodes: int = 20, seed: int = 0, num_envs: int = 16,
-                      commands: list[Path] | None = None, media: MediaRequest | None = None) -> dict:
+                      commands: list[Path] | None = None, media: MediaRequest | None = None,
+                      true_groups: tuple[str, ...] = ()) -> dict:
     """Play ``motions`` (their reference's commands) or ``commands`` (command files, to a policy
-    that reads only ``proprio`` and ``command_ee``) through the policy; see the module docstring."""
+    that reads only ``proprio`` and ``command_ee``) through the policy; see the module docstring.
+    ``true_groups``: a student's estimated groups its policy reads true (``--true-groups``)."""
     if (motions is None) == (commands is None):
         raise ValueError("evaluate_tracking: give either motions or commands")
     if commands is None:
-        return _evaluate(policy, list(motions), pushes, episodes, seed, num_envs, None, media)
+        return _evaluate(policy, list(motions), pushes, episodes, seed, num_envs, None, media, true_groups)
     ckpt, cfg = load_tracking_run(policy)
     require_student(ckpt, cfg, "--commands")
     if pushes not in COMMAND_PUSHES:
@@ -187,20 +195,22 @@ def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: s
                          f"{' or '.join(COMMAND_PUSHES)} (the spring forces' anchors are a clip's hands)")
     with tempfile.TemporaryDirectory(prefix="ceer-commands-") as tmp:
         rows = command_clips(list(commands), Path(tmp))
-        result = _evaluate(policy, sorted(Path(tmp).glob("*.npz")), pushes, episodes, seed, num_envs, rows, media)
+        result = _evaluate(policy, sorted(Path(tmp).glob("*.npz")), pushes, episodes, seed, num_envs, rows, media,
+                           true_groups)
     result["motions"], result["commands"] = [], [str(c) for c in commands]
     return result
 
 
 def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, seed: int, num_envs: int,
-              command_rows: dict[str, np.ndarray] | None, media: MediaRequest | None = None) -> dict:
+              command_rows: dict[str, np.ndarray] | None, media: MediaRequest | None = None,
+              true_groups: tuple[str, ...] = ()) -> dict:
     ckpt, cfg = load_tracking_run(policy)
     n = max(1, min(num_envs, episodes))
     env = make_eval_env(cfg, motions, pushes, n, seed)
     names = te.clip_names(env)
     te.play_clips(env, [i % len(names) for i in range(episodes)])
     env.reset(seed=seed)
-    act = load_policy(ckpt, env, runner_cfg(cfg))
+    act = load_policy(ckpt, env, runner_cfg(cfg), tuple(true_groups))
 
     traces = [EpisodeTrace(clip=names[i % len(names)], dt=env.step_dt) for i in range(episodes)]
     recorded = [EpisodeMedia() for _ in range(episodes)] if media else None
@@ -256,6 +266,8 @@ def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, see
     result = summarize_by_clip(traces)
     result.update({"policy": str(ckpt), "pushes": pushes, "seed": seed, "wall_s": round(wall, 1),
                    "motions": [str(m) for m in motions]})
+    if true_groups:
+        result["true_groups"] = list(true_groups)
     if made is not None:
         result["media"] = made
     return result
@@ -294,6 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--video-episodes", type=int, default=None, metavar="N",
                    help="with --video: only the first N episodes (default: every one)")
     p.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write a PNG of every episode here")
+    p.add_argument("--true-groups", nargs="+", default=[], metavar="GROUP", choices=TRUE_GROUPS, help=TRUE_GROUPS_HELP)
     t1 = sub.add_parser("table1", help="the paper's Table I for runs (ablations), with and without pushes")
     t1.add_argument("--runs", type=Path, nargs="+", required=True, help="run folders or checkpoint folders")
     t1_clips = t1.add_mutually_exclusive_group()
@@ -332,6 +345,8 @@ def main(argv: list[str] | None = None) -> int:
     cp.add_argument("--num-envs", type=int, default=24, help="worlds simulated at once")
     cp.add_argument("--out", type=Path, default=Path("eval_out/compare"),
                     help="per-seed results (a rerun resumes from them) and compare.json")
+    cp.add_argument("--true-groups", nargs="+", default=[], metavar="GROUP", choices=TRUE_GROUPS,
+                    help=TRUE_GROUPS_HELP)
     b = sub.add_parser("bins", help="which clips a tracking run starts its episodes in (a checkpoint's adaptive bins)")
     b.add_argument("--policy", type=Path, required=True)
     b.add_argument("--top", type=int, default=10, help="clips listed, by share of episodes")
@@ -376,7 +391,8 @@ def main(argv: list[str] | None = None) -> int:
         from ceer_rl.compare import compare, format_compare
 
         return _report(lambda: compare(args.policies, args.motions or split_clips(args.split), args.pushes, args.seeds,
-                                       args.episodes, args.num_envs, args.out), format_compare, None)
+                                       args.episodes, args.num_envs, args.out, true_groups=tuple(args.true_groups)),
+                       format_compare, None)
     if args.cmd == "table1":
         from ceer_rl.table1 import format_table1, table1
 
@@ -388,7 +404,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.video or args.plots:
             media = MediaRequest(args.video, args.plots, args.video_episodes)
         return evaluate_tracking(args.policy, motions, args.pushes, args.episodes, args.seed, args.num_envs,
-                                 commands=args.commands, media=media)
+                                 commands=args.commands, media=media, true_groups=tuple(args.true_groups))
 
     return _report(compute,
                    markdown_table, args.out / "results.json")

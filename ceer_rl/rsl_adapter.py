@@ -471,10 +471,11 @@ def learn(runner: CeerRunner, iterations: int, first: bool) -> int:
     return runner.current_learning_iteration
 
 
-def load_policy(checkpoint: Path, env: CeerVectorEnv, train_cfg: dict):
+def load_policy(checkpoint: Path, env: CeerVectorEnv, train_cfg: dict, true_groups: tuple[str, ...] = ()):
     """Inference policy (observations as numpy groups -> numpy actions) from a checkpoint: PPO's
     actor, or a Distillation checkpoint's student, loaded strictly into ``train_cfg``'s actor (a
-    PPO config, as a run's final one is): every weight must be there and fit."""
+    PPO config, as a run's final one is): every weight must be there and fit. ``true_groups``: a
+    student's estimated groups its policy reads true instead (``EERootStudent.read_true_groups``)."""
     if algorithm_name(train_cfg) == "Distillation":
         raise ValueError("load_policy: train_cfg is a Distillation config; pass the run's PPO config (its actor "
                          "is the distilled student's network)")
@@ -482,6 +483,12 @@ def load_policy(checkpoint: Path, env: CeerVectorEnv, train_cfg: dict):
     with contextlib.redirect_stdout(io.StringIO()):   # rsl-rl prints the networks; evaluation does not need them
         runner = make_runner(env, train_cfg, log_dir=None)
     runner.alg.load({"actor_state_dict": policy_state_dict(state, where=str(checkpoint))}, {"actor": True}, True)
+    if true_groups:
+        actor = runner.alg.get_policy()
+        if not hasattr(actor, "read_true_groups"):
+            raise ValueError(f"--true-groups: {checkpoint} is not a student ({type(actor).__name__} reads "
+                             "its observation groups as they are)")
+        actor.read_true_groups(tuple(true_groups))
     policy = runner.get_inference_policy()
 
     def act(observations: dict[str, np.ndarray]) -> np.ndarray:

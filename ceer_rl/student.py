@@ -86,6 +86,7 @@ class EERootStudent(MLPModel):
         sensed[unsensed] = 0.0
         self.register_buffer("sensed", sensed, persistent=False)
         self.detach_estimates = False
+        self.true_groups: tuple[str, ...] = ()  # evaluation only: groups read true, not estimated
         self.estimators = nn.ModuleDict({
             target: MLP(sum(int(obs[g].shape[-1]) for g in reads), self.teacher_dims[target],
                         estimator_hidden_dims, activation)
@@ -106,12 +107,24 @@ class EERootStudent(MLPModel):
 
     # -- the estimators
     def estimates(self, obs: TensorDict) -> dict[str, torch.Tensor]:
-        """f_q's ``ref_joints`` and f_p's ``privileged``, in the groups' own units."""
+        """f_q's ``ref_joints`` and f_p's ``privileged``, in the groups' own units; the groups of
+        ``true_groups`` (:meth:`read_true_groups`) are the observation's own."""
         x = self.input_normalizer(torch.cat([obs[g] for g in self.input_groups], dim=-1))
         out = {}
         for target, reads in ESTIMATOR_INPUTS.items():
             out[target] = self.estimators[target](torch.cat([x[..., self.input_slices[g]] for g in reads], dim=-1))
+        for g in self.true_groups:
+            out[g] = obs[g]
         return out
+
+    def read_true_groups(self, groups: list[str] | tuple[str, ...]) -> None:
+        """Evaluation: the policy reads these estimated groups true, as the teacher does (the
+        estimators' part of the student's error: what a perfect estimator would buy)."""
+        unknown = sorted(set(groups) - set(ESTIMATOR_INPUTS))
+        if unknown:
+            raise ValueError(f"--true-groups: {unknown} are not estimated groups; expected some of "
+                             f"{', '.join(ESTIMATOR_INPUTS)}")
+        self.true_groups = tuple(dict.fromkeys(groups))
 
     def teacher_input(self, obs: TensorDict, estimates: dict[str, torch.Tensor] | None = None) -> torch.Tensor:
         """The teacher's input vector: the estimated groups where the student has no observation."""

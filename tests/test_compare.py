@@ -73,3 +73,21 @@ def test_ceer_eval_compare_prints_the_table(tmp_path, clip, capsys):
     out = capsys.readouterr().out
     assert "| policy | episodes | falls |" in out and "pushes off, seeds 0, 1 episodes per seed" in out
     assert (tmp_path / "compare.json").is_file()
+
+
+def test_compare_with_true_groups_records_them_and_refuses_other_results(tmp_path, clip):
+    """``--true-groups``: the shipped student's policy on the true groups (what perfect estimators
+    would buy); its results are not mixed with the estimated ones; a teacher has none to give."""
+    student = ROOT / "checkpoints" / "student"
+    quiet = {"episodes": 1, "num_envs": 1, "log": lambda _: None}
+    true = compare([student], [clip], "off", [0], out_dir=tmp_path / "true", true_groups=("privileged",), **quiet)
+    [stored] = [json.loads(f.read_text()) for f in (tmp_path / "true").glob("0_*/seed_0.json")]
+    assert stored["true_groups"] == ["privileged"] and true["true_groups"] == ["privileged"]
+    estimated = compare([student], [clip], "off", [0], out_dir=tmp_path / "est", **quiet)
+    assert "true_groups" not in estimated
+    assert true["policies"][0]["ee_pos_rmse_m"] != estimated["policies"][0]["ee_pos_rmse_m"]
+    with pytest.raises(ValueError, match=r"made with other settings \(true_groups"):
+        compare([student], [clip], "off", [0], out_dir=tmp_path / "true", **quiet)
+    with pytest.raises(ValueError, match="--true-groups: .* is not a student"):
+        compare([ROOT / "checkpoints" / "teacher"], [clip], "off", [0], out_dir=tmp_path / "t",
+                true_groups=("privileged",), **quiet)

@@ -429,3 +429,19 @@ def test_the_estimators_own_optimiser_trains_and_resumes_in_both_stages(tmp_path
     step = (after["actor_state_dict"]["estimators.privileged.0.weight"]
             - before["actor_state_dict"]["estimators.privileged.0.weight"]).abs().max().item()
     assert step > 1e-4  # Adam's step is about the rate; at PPO's 1e-5 it could not be
+
+
+def test_read_true_groups_gives_the_policy_the_true_groups(obs):
+    """Evaluation's ``--true-groups``: with both groups true the student's policy acts on the
+    teacher's input exactly; with one, only that group is the observation's."""
+    student = _student(obs)
+    student.update_normalization(obs)
+    estimated = student.student_action_mean(obs)
+    student.read_true_groups(["privileged", "ref_joints"])
+    torch.testing.assert_close(student.student_action_mean(obs), student.action_mean(student.true_teacher_input(obs)))
+    assert not torch.allclose(student.student_action_mean(obs), estimated)
+    student.read_true_groups(["privileged"])
+    est = student.estimates(obs)
+    assert torch.equal(est["privileged"], obs["privileged"]) and not torch.equal(est["ref_joints"], obs["ref_joints"])
+    with pytest.raises(ValueError, match=r"--true-groups: \['proprio'\] are not estimated groups"):
+        student.read_true_groups(["proprio"])
