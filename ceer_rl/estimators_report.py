@@ -8,6 +8,11 @@ group (f_q: ``ref_joints``, f_p: ``privileged``), with ``mean_baseline_mse``, th
 answering the teacher's training mean, beside it, and the same two per observation term of the
 group (``terms``: which parts of a group an estimator cannot rebuild). Worlds the estimators were not trained on: the
 held-out clips, or any others.
+
+``driver``: another policy (a student, or the teacher) plays instead, in its run's task, and the
+student's estimators are judged on its frames: two students' estimators then meet the same states,
+where on their own rollouts each meets its own (a student that stumbles more makes its estimator's
+task harder). The groups the estimators read and rebuild must have the same layout in both runs.
 """
 
 from __future__ import annotations
@@ -18,20 +23,31 @@ import torch
 from tensordict import TensorDict
 
 from ceer_envs.tasks import track_eval as te
+from ceer_rl.config import runner_cfg
 from ceer_rl.eval import load_tracking_run, make_eval_env
 from ceer_rl.export import student_policy
+from ceer_rl.rsl_adapter import load_policy
 from ceer_rl.student import TEACHER_GROUPS, teacher_spans
 
 
 def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", episodes: int = 20, seed: int = 0,
-                     num_envs: int = 16) -> dict:
+                     num_envs: int = 16, driver: Path | None = None) -> dict:
     _, cfg = load_tracking_run(policy)
     student = student_policy(policy)[0].student
     n = max(1, min(num_envs, episodes))
-    env = make_eval_env(cfg, motions, pushes, n, seed)
+    drive = None
+    if driver is not None:
+        driver_ckpt, driver_cfg = load_tracking_run(driver)
+        env = make_eval_env(driver_cfg, motions, pushes, n, seed)
+        _check_same_layout(make_eval_env(cfg, motions, pushes, 1, seed).observation_layout(),
+                           env.observation_layout(), policy, driver)
+    else:
+        env = make_eval_env(cfg, motions, pushes, n, seed)
     names = te.clip_names(env)
     te.play_clips(env, [i % len(names) for i in range(episodes)])
     env.reset(seed=seed)
+    if driver is not None:
+        drive = load_policy(driver_ckpt, env, runner_cfg(driver_cfg))
     spans = teacher_spans(student.teacher_dims)
     estimated_groups = [g for g in TEACHER_GROUPS if g in student.estimators]
     layout = env.observation_layout()
@@ -57,15 +73,27 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
                 term_sums[g][t] += float(err[:, sl].mean(axis=1).sum())
                 term_base[g][t] += float(sq[:, sl].mean(axis=1).sum())
         frames += int(live.sum())
+        if drive is not None:
+            actions = drive(env.observations())
         env.step_inplace(actions)
         finished_episodes += int((te.episode_ended(env) & live).sum())
         if not (te.episode_ids(env) >= 0).any():
             break
     if frames == 0:
         raise ValueError("estimator_errors: no frames played")
-    return {"policy": str(policy), "motions": [str(m) for m in motions], "pushes": pushes, "seed": seed,
-            "episodes": episodes, "frames": frames,
+    return {"policy": str(policy), "driver": None if driver is None else str(driver),
+            "motions": [str(m) for m in motions], "pushes": pushes, "seed": seed, "episodes": episodes,
+            "frames": frames,
             "groups": {g: _group_errors(terms[g], term_sums[g], term_base[g], frames) for g in estimated_groups}}
+
+
+def _check_same_layout(student: dict, driver: dict, policy: Path, driver_path: Path) -> None:
+    """The groups the student's estimators read and rebuild, term by term, in both runs' tasks."""
+    for g in (*TEACHER_GROUPS, "command_ee"):
+        if student.get(g) != driver.get(g):
+            theirs, ours = ([t["term"] for t in layout.get(g, [])] for layout in (driver, student))
+            raise ValueError(f"--driver {driver_path}: its task's {g} group is laid out otherwise than {policy}'s "
+                             f"({theirs} against {ours}); the estimators cannot read it")
 
 
 def _group_errors(terms: dict[str, slice], sums: dict[str, float], base: dict[str, float], frames: int) -> dict:
@@ -87,7 +115,8 @@ def format_estimators(result: dict) -> str:
                   "|---|---:|---:|"]
         lines += [f"| {t} | {v['normalised_mse']:.4f} | {v['mean_baseline_mse']:.4f} |" for t, v in r["terms"].items()]
     lines.append("")
+    by = f", played by {result['driver']}" if result.get("driver") else ""
     lines.append(f"{result['frames']:,} frames of {result['episodes']} episodes, pushes {result['pushes']}, "
-                 f"seed {result['seed']}")
+                 f"seed {result['seed']}{by}")
     return "\n".join(lines)
 

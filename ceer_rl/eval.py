@@ -7,10 +7,11 @@
                                                           (command files played to a student)
   ceer-eval tracking ... [--video DIR [--video-episodes N]] [--plots DIR]   (MP4s and PNGs of the episodes)
   ceer-eval tracking --policy STUDENT ... --true-groups privileged [ref_joints]
-                                                          (its policy on the true groups: the estimators' share)
+                                                          (its policy on the true groups)
   ceer-eval table1 --runs RUN... [--split held_out | --motions PATH...] [--episodes N] [--out DIR]
                                                           (Table I: each run with and without pushes)
   ceer-eval estimators --policy STUDENT [--split held_out | --motions PATH...] [--pushes P] [--out DIR]
+                     [--driver POLICY]
                                                           (f_q's and f_p's normalised errors on clips)
   ceer-eval scorecard --policy STUDENT [--episodes-per-clip N] [--out DIR] [--benchmarks FILE] [--media DIR]
                                                           (the student's acceptance numbers, ceer_rl.scorecard)
@@ -82,8 +83,8 @@ ROOT_COMMAND = [COLUMNS.index(c) for c in ("root_x", "root_y", "root_yaw")]
 """The command's root motion (``ceer_envs.command``): what root tracking is measured against."""
 PUSH_MODES = te.PUSH_MODES
 TRUE_GROUPS = tuple(ESTIMATOR_INPUTS)
-TRUE_GROUPS_HELP = ("a student's policy reads these estimated groups true, as the teacher does: what perfect "
-                    "estimators would buy")
+TRUE_GROUPS_HELP = ("a student's policy reads these estimated groups true, as the teacher does (how far it "
+                    "has adapted to its estimates; not an upper bound: it was trained on the estimates)")
 
 
 def resolve_policy(path: Path) -> tuple[Path, Path]:
@@ -326,6 +327,8 @@ def main(argv: list[str] | None = None) -> int:
     es.add_argument("--seed", type=int, default=0)
     es.add_argument("--num-envs", type=int, default=16)
     es.add_argument("--out", type=Path, default=Path("eval_out"))
+    es.add_argument("--driver", type=Path, default=None, metavar="POLICY",
+                    help="this policy plays (a student or a teacher); the estimators are judged on its frames")
     sc = sub.add_parser("scorecard", help="a student's acceptance numbers: unseen clips, root commands, sim2sim")
     sc.add_argument("--policy", type=Path, required=True)
     sc.add_argument("--episodes-per-clip", type=int, default=4)
@@ -374,7 +377,7 @@ def main(argv: list[str] | None = None) -> int:
         from ceer_rl.estimators_report import estimator_errors, format_estimators
 
         return _report(lambda: estimator_errors(args.policy, args.motions or split_clips(args.split), args.pushes,
-                                                args.episodes, args.seed, args.num_envs),
+                                                args.episodes, args.seed, args.num_envs, args.driver),
                        format_estimators, args.out / "estimators.json")
     if args.cmd == "scorecard":
         from ceer_rl.scorecard import format_scorecard, scorecard, write_scorecard_benchmarks

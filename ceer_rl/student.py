@@ -118,8 +118,8 @@ class EERootStudent(MLPModel):
         return out
 
     def read_true_groups(self, groups: list[str] | tuple[str, ...]) -> None:
-        """Evaluation: the policy reads these estimated groups true, as the teacher does (the
-        estimators' part of the student's error: what a perfect estimator would buy)."""
+        """Evaluation: the policy reads these estimated groups true, as the teacher does (how far
+        the policy has adapted to its estimators' errors; not an upper bound, as it was trained on them)."""
         unknown = sorted(set(groups) - set(ESTIMATOR_INPUTS))
         if unknown:
             raise ValueError(f"--true-groups: {unknown} are not estimated groups; expected some of "

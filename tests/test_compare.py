@@ -76,8 +76,8 @@ def test_ceer_eval_compare_prints_the_table(tmp_path, clip, capsys):
 
 
 def test_compare_with_true_groups_records_them_and_refuses_other_results(tmp_path, clip):
-    """``--true-groups``: the shipped student's policy on the true groups (what perfect estimators
-    would buy); its results are not mixed with the estimated ones; a teacher has none to give."""
+    """``--true-groups``: the shipped student's policy on the true groups; its results are not mixed
+    with the estimated ones; a teacher has none to give."""
     student = ROOT / "checkpoints" / "student"
     quiet = {"episodes": 1, "num_envs": 1, "log": lambda _: None}
     true = compare([student], [clip], "off", [0], out_dir=tmp_path / "true", true_groups=("privileged",), **quiet)
