@@ -27,7 +27,6 @@ import torch.nn as nn
 from rsl_rl.algorithms import PPO
 from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP, EmpiricalNormalization
-from rsl_rl.utils import resolve_optimizer
 from tensordict import TensorDict
 
 TEACHER_GROUPS = ("ref_joints", "proprio", "privileged")
@@ -85,7 +84,6 @@ class EERootStudent(MLPModel):
         sensed = torch.ones(width)
         sensed[unsensed] = 0.0
         self.register_buffer("sensed", sensed, persistent=False)
-        self.detach_estimates = False
         self.true_groups: tuple[str, ...] = ()  # evaluation only: groups read true, not estimated
         self.estimators = nn.ModuleDict({
             target: MLP(sum(int(obs[g].shape[-1]) for g in reads), self.teacher_dims[target],
@@ -126,6 +124,7 @@ class EERootStudent(MLPModel):
                              f"{', '.join(ESTIMATOR_INPUTS)}")
         self.true_groups = tuple(dict.fromkeys(groups))
 
+
     def teacher_input(self, obs: TensorDict, estimates: dict[str, torch.Tensor] | None = None) -> torch.Tensor:
         """The teacher's input vector: the estimated groups where the student has no observation."""
         est = self.estimates(obs) if estimates is None else estimates
@@ -133,23 +132,8 @@ class EERootStudent(MLPModel):
 
     def policy_latent(self, obs: TensorDict, estimates: dict[str, torch.Tensor] | None = None) -> torch.Tensor:
         """What the student's policy MLP reads: the normalised teacher input, the unsensed
-        positions at the teacher's mean. With ``detach_estimates`` (set by :class:`StudentPPO` when
-        the estimators have their own optimiser) the estimates enter detached: the policy's losses
-        (action cloning, PPO) never reach the estimators, which learn their own loss alone
-        (:meth:`estimator_losses`)."""
-        est = self.estimates(obs) if estimates is None else estimates
-        if self.detach_estimates:
-            est = {g: e.detach() for g, e in est.items()}
-        return self.obs_normalizer(self.teacher_input(obs, est)) * self.sensed
-
-    def estimator_parameters(self) -> list[nn.Parameter]:
-        """f_q's and f_p's weights (the estimators' own optimiser's)."""
-        return list(self.estimators.parameters())
-
-    def policy_parameters(self) -> list[nn.Parameter]:
-        """Everything else that learns: the teacher-layout policy MLP and its action std."""
-        own = {id(p) for p in self.estimator_parameters()}
-        return [p for p in self.parameters() if id(p) not in own]
+        positions at the teacher's mean."""
+        return self.obs_normalizer(self.teacher_input(obs, estimates)) * self.sensed
 
     def student_action_mean(self, obs: TensorDict, estimates: dict[str, torch.Tensor] | None = None
                             ) -> torch.Tensor:
@@ -200,20 +184,12 @@ class StudentPPO(PPO):
 
     * ``imitation=True`` (stage 1): the student acts (its own rollouts, DAgger-style) and learns
       the teacher's mean action on the states it visits, ``imitation_coef * |a - a_teacher|^2``,
-      while the estimators learn their losses; the critic learns the returns meanwhile, so that
-      stage 2 starts with a critic of the student's own behaviour.
+      plus ``estimator_coef`` times the estimator losses; the critic learns the returns meanwhile,
+      so that stage 2 starts with a critic of the student's own behaviour.
     * ``imitation=False`` (stage 2): PPO, then one pass of the estimator losses over the same
-      minibatches, plus ``ppo_imitation_coef`` times the imitation loss for the policy (0: none),
-      which keeps the student near the teacher where the teacher's answer can be learnt while PPO
-      finds its own where it cannot (a kick the student senses late).
-
-    ``estimator_learning_rate`` (a number) gives the estimators their own optimiser at that rate,
-    constant in both stages, with their own gradient-norm clip ``estimator_max_grad_norm``; they
-    learn their loss alone (the policy reads their estimates detached), and PPO's optimiser, its
-    adaptive rate and its clip hold the policy MLP, the action std and the critic only. ``None``:
-    one optimiser over everything at the policy's rate and clip, the policy's losses reaching the
-    estimators too (the shipped student's recipe; such a f_p estimates the pelvis velocity three
-    times worse than an offline fit of its size: docs/experiments/2026-12-20-student-velocity-estimate.md).
+      minibatches, plus ``ppo_imitation_coef`` times the imitation loss (0: none), which keeps
+      the student near the teacher where the teacher's answer can be learnt while PPO finds its
+      own where it cannot (a kick the student senses late).
 
     The teacher is a frozen copy of the student's policy as it was initialised from the teacher's
     checkpoint (:meth:`init_from_teacher`), fed the true groups; checkpoints keep it
@@ -221,36 +197,17 @@ class StudentPPO(PPO):
     """
 
     def __init__(self, actor, critic, storage, imitation: bool = False, imitation_coef: float = 1.0,
-                 estimator_coef: float = 1.0, ppo_imitation_coef: float = 0.0,
-                 estimator_learning_rate: float | None = None, estimator_max_grad_norm: float = 1.0,
-                 **kwargs) -> None:
+                 estimator_coef: float = 1.0, ppo_imitation_coef: float = 0.0, **kwargs) -> None:
         if not isinstance(actor, EERootStudent):
             raise ValueError(f"StudentPPO: the actor is a {type(actor).__name__}; expected "
                              "ceer_rl.student:EERootStudent")
-        for name, value in (("ppo_imitation_coef", ppo_imitation_coef), ("estimator_coef", estimator_coef)):
-            if float(value) < 0:
-                raise ValueError(f"algo.algorithm.{name}: {value}; expected >= 0")
-        if estimator_learning_rate is not None and not float(estimator_learning_rate) > 0:
-            raise ValueError(f"algo.algorithm.estimator_learning_rate: {estimator_learning_rate}; expected > 0 "
-                             "(its own optimiser) or null (PPO's)")
-        if not float(estimator_max_grad_norm) > 0:
-            raise ValueError(f"algo.algorithm.estimator_max_grad_norm: {estimator_max_grad_norm}; expected > 0")
         super().__init__(actor, critic, storage, **kwargs)
         self.imitation = bool(imitation)
         self.imitation_coef = float(imitation_coef)
         self.estimator_coef = float(estimator_coef)
         self.ppo_imitation_coef = float(ppo_imitation_coef)
-        self.estimator_learning_rate = None if estimator_learning_rate is None else float(estimator_learning_rate)
-        self.estimator_max_grad_norm = float(estimator_max_grad_norm)
-        self.estimator_optimizer = None
-        if self.estimator_learning_rate is not None:
-            # PPO's optimiser (its type and rate; the adaptive schedule sets its groups) over the
-            # policy and the critic; the estimators' own beside it
-            make = resolve_optimizer(kwargs.get("optimizer", "adam"))
-            policy = list(dict.fromkeys([*self._raw_actor.policy_parameters(), *self.critic.parameters()]))
-            self.optimizer = make(policy, lr=self.learning_rate)
-            self.estimator_optimizer = make(self._raw_actor.estimator_parameters(), lr=self.estimator_learning_rate)
-        self._raw_actor.detach_estimates = self.estimator_optimizer is not None
+        if self.ppo_imitation_coef < 0:
+            raise ValueError(f"algo.algorithm.ppo_imitation_coef: {ppo_imitation_coef}; expected >= 0")
         self.teacher = self._frozen_copy(self._raw_actor)
 
     @staticmethod
@@ -279,26 +236,12 @@ class StudentPPO(PPO):
         losses = self.actor.estimator_losses(obs, estimates)
         return sum(losses.values()), {f"estimator_{g}": v.item() for g, v in losses.items()}
 
-    def _step(self, policy_loss: torch.Tensor | None, estimator_loss: torch.Tensor) -> None:
-        """One gradient step on ``policy_loss`` (None: none) and ``estimator_loss``: of the one
-        optimiser, or of each of the two (the losses then share no parameters, as the policy reads
-        the estimates detached, so one backward pass serves both)."""
-        loss = estimator_loss if policy_loss is None else policy_loss + estimator_loss
+    def _step(self, loss: torch.Tensor) -> None:
         self.optimizer.zero_grad()
-        if self.estimator_optimizer is None:
-            loss.backward()
-            nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
-            nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
-            self.optimizer.step()
-            return
-        self.estimator_optimizer.zero_grad()
         loss.backward()
-        nn.utils.clip_grad_norm_(self._raw_actor.estimator_parameters(), self.estimator_max_grad_norm)
-        self.estimator_optimizer.step()
-        if policy_loss is not None:
-            nn.utils.clip_grad_norm_(self._raw_actor.policy_parameters(), self.max_grad_norm)
-            nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
-            self.optimizer.step()
+        nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
+        nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
+        self.optimizer.step()
 
     def _imitation_loss(self, obs: TensorDict, est: dict[str, torch.Tensor]) -> torch.Tensor:
         """Mean squared distance of the student's mean action (on its estimates ``est``) to the
@@ -319,8 +262,8 @@ class StudentPPO(PPO):
             imitation = self._imitation_loss(obs, est)
             estimator, parts = self._estimator_losses(obs, est)
             value = (batch.returns - self.critic(obs)).pow(2).mean()
-            self._step(self.imitation_coef * imitation + self.value_loss_coef * value,
-                       self.estimator_coef * estimator)
+            self._step(self.imitation_coef * imitation + self.estimator_coef * estimator
+                       + self.value_loss_coef * value)
             for k, v in {"imitation": imitation.item(), "value": value.item(), **parts}.items():
                 sums[k] = sums.get(k, 0.0) + v
             n += 1
@@ -337,22 +280,19 @@ class StudentPPO(PPO):
             obs = batch.observations
             est = self.actor.estimates(obs)
             estimator, parts = self._estimator_losses(obs, est)
-            policy_loss = None
+            loss = self.estimator_coef * estimator
             if self.ppo_imitation_coef > 0:
                 imitation = self._imitation_loss(obs, est)
-                policy_loss = self.ppo_imitation_coef * imitation
+                loss = loss + self.ppo_imitation_coef * imitation
                 parts = {**parts, "imitation": imitation.item()}
-            self._step(policy_loss, self.estimator_coef * estimator)
+            self._step(loss)
             for k, v in parts.items():
                 sums[k] = sums.get(k, 0.0) + v
             n += 1
         return self._mean(sums, n)
 
     def save(self) -> dict:
-        saved = {**super().save(), "teacher_state_dict": self.teacher.state_dict()}
-        if self.estimator_optimizer is not None:
-            saved["estimator_optimizer_state_dict"] = self.estimator_optimizer.state_dict()
-        return saved
+        return {**super().save(), "teacher_state_dict": self.teacher.state_dict()}
 
     def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
         """A student checkpoint (with its labelling teacher), or a teacher's, which only initialises
@@ -361,22 +301,7 @@ class StudentPPO(PPO):
                 k.startswith("estimators.") for k in loaded_dict.get("actor_state_dict", {})):
             self.init_from_teacher(loaded_dict)
             return False
-        load_cfg = dict(load_cfg) if load_cfg is not None else {
-            "actor": True, "critic": True, "optimizer": True, "iteration": True}
-        own = self.estimator_optimizer is not None
-        if load_cfg.get("optimizer") and ("estimator_optimizer_state_dict" in loaded_dict) != own:
-            # saved with the other optimiser layout (one optimiser, or the estimators' own beside
-            # PPO's): its state fits neither of today's; the models and the iteration still load
-            print(f"StudentPPO.load: the checkpoint's optimizer state is of "
-                  f"{'one optimiser' if own else 'two optimisers'}, this run has "
-                  f"{'two' if own else 'one'} (algo.algorithm.estimator_learning_rate); the optimizer state "
-                  "starts fresh", flush=True)
-            load_cfg["optimizer"] = False
         iteration = super().load(loaded_dict, load_cfg, strict)
-        if load_cfg.get("optimizer") and own:  # its moments; its rate stays the config's
-            self.estimator_optimizer.load_state_dict(loaded_dict["estimator_optimizer_state_dict"])
-            for group in self.estimator_optimizer.param_groups:
-                group["lr"] = self.estimator_learning_rate
         if "teacher_state_dict" in loaded_dict:
             self.teacher.load_state_dict(loaded_dict["teacher_state_dict"])
         return iteration

@@ -19,6 +19,4 @@ algorithm:
   imitation_coef: 1.0
   ppo_imitation_coef: 0.0  # stage 2: weight of the imitation loss in the pass after PPO
   estimator_coef: 1.0
-  estimator_learning_rate: null   # a rate: the estimators' own optimiser (constant, both stages), learning their loss alone; null: PPO's
-  estimator_max_grad_norm: 1.0    # that optimiser's gradient-norm clip
   learning_rate: 1.0e-5
