@@ -352,3 +352,13 @@ def test_root_tracking_compares_the_last_second_with_the_command_of_then():
     assert r["root_yaw_err_rad"] == pytest.approx(np.sqrt(0.005))
     short = EpisodeTrace("c", dt, root_pos_w=pos[:30], root_quat_w=quat[:30], root_command=[np.zeros(3)] * 30)
     assert len(short.root_errors()[0]) == 0  # shorter than the horizon: no frame to judge
+
+
+@pytest.mark.parametrize("cmd", [["tracking", "--policy", "P", "--motions", "C"], ["compare", "--policies", "P"]])
+def test_true_groups_on_the_command_line_are_the_estimated_groups(cmd, capsys):
+    from ceer_rl.eval import TRUE_GROUPS, main
+
+    assert TRUE_GROUPS == ("ref_joints", "privileged")
+    with pytest.raises(SystemExit):
+        main([*cmd, "--true-groups", "proprio"])
+    assert "invalid choice: 'proprio'" in capsys.readouterr().err
