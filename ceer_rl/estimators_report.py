@@ -58,14 +58,14 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
     finished_episodes = 0
     while finished_episodes < episodes:
         live = te.episode_ids(env) >= 0
-        obs = TensorDict({k: torch.from_numpy(v.copy()) for k, v in env.observations().items()},
-                         batch_size=[env.num_envs])
+        observed = env.observations()
+        obs = TensorDict({k: torch.from_numpy(v.copy()) for k, v in observed.items()}, batch_size=[env.num_envs])
         with torch.inference_mode():
             est = student.estimates(obs)
             x = student.teacher_input(obs, est)
             estimated = student.obs_normalizer(x).numpy()
             true = student.obs_normalizer(student.true_teacher_input(obs)).numpy()
-            actions = student.student_action_mean(obs, est).numpy()
+            actions = drive(observed) if drive is not None else student.student_action_mean(obs, est).numpy()
         for g in estimated_groups:
             err = (estimated[:, spans[g]] - true[:, spans[g]])[live] ** 2
             sq = true[:, spans[g]][live] ** 2
@@ -73,8 +73,6 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
                 term_sums[g][t] += float(err[:, sl].mean(axis=1).sum())
                 term_base[g][t] += float(sq[:, sl].mean(axis=1).sum())
         frames += int(live.sum())
-        if drive is not None:
-            actions = drive(env.observations())
         env.step_inplace(actions)
         finished_episodes += int((te.episode_ended(env) & live).sum())
         if not (te.episode_ids(env) >= 0).any():

@@ -15,8 +15,6 @@ student's input statistics (its normaliser's mean and std: the inputs it was tra
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import json
 import sys
 import warnings
@@ -60,8 +58,7 @@ def student_policy(policy: Path) -> tuple[StudentPolicy, dict]:
     """The trained student of a run or checkpoint folder, and the metadata of its deployment."""
     ckpt, cfg = load_tracking_run(policy)
     env = make_env(cfg, num_envs=1, seed=0)
-    with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the networks; export does not need them
-        runner = make_runner(env, runner_cfg(cfg), log_dir=None)
+    runner = make_runner(env, runner_cfg(cfg), log_dir=None, quiet=True)
     runner.load(str(ckpt), load_cfg={"actor": True})
     actor = runner.alg.get_policy()
     if not isinstance(actor, EERootStudent):

@@ -323,11 +323,12 @@ def latest_checkpoint(run_dir: Path) -> Path | None:
 
 
 def make_runner(env: CeerVectorEnv, train_cfg: dict, log_dir: Path | None,
-                learner_threads: int | None = None) -> CeerRunner:
+                learner_threads: int | None = None, quiet: bool = False) -> CeerRunner:
     """rsl-rl runner for ``env``; ``train_cfg`` is rsl-rl 5.5's dict (copied, never mutated).
 
     ``learner_threads``: torch threads for PPO's update (0: every core; None: leave the
-    current setting), restored to the rollout's count when the update returns.
+    current setting), restored to the rollout's count when the update returns. ``quiet``: without
+    rsl-rl's printout of the networks (training shows it; loading a policy to use it need not).
     """
     allowed = env.cfg.actor_groups
     for policy_set in POLICY_SETS:
@@ -336,8 +337,9 @@ def make_runner(env: CeerVectorEnv, train_cfg: dict, log_dir: Path | None,
         if leaked:
             raise ValueError(f"algo.obs_groups.{policy_set}: {list(groups)} reads {leaked}, which this task keeps "
                              f"from its policy; expected some of {list(allowed)}")
-    runner = CeerRunner(RslVecEnv(env), resolve_unsensed_terms(train_cfg, env),
-                        log_dir=str(log_dir) if log_dir else None, device="cpu")
+    with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
+        runner = CeerRunner(RslVecEnv(env), resolve_unsensed_terms(train_cfg, env),
+                            log_dir=str(log_dir) if log_dir else None, device="cpu")
     if learner_threads is not None:
         runner.alg.update = _with_torch_threads(runner.alg.update, learner_threads or (os.cpu_count() or 1))
     return runner
@@ -480,8 +482,7 @@ def load_policy(checkpoint: Path, env: CeerVectorEnv, train_cfg: dict, true_grou
         raise ValueError("load_policy: train_cfg is a Distillation config; pass the run's PPO config (its actor "
                          "is the distilled student's network)")
     state = load_checkpoint(checkpoint)
-    with contextlib.redirect_stdout(io.StringIO()):   # rsl-rl prints the networks; evaluation does not need them
-        runner = make_runner(env, train_cfg, log_dir=None)
+    runner = make_runner(env, train_cfg, log_dir=None, quiet=True)
     runner.alg.load({"actor_state_dict": policy_state_dict(state, where=str(checkpoint))}, {"actor": True}, True)
     if true_groups:
         actor = runner.alg.get_policy()

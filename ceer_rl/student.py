@@ -124,7 +124,6 @@ class EERootStudent(MLPModel):
                              f"{', '.join(ESTIMATOR_INPUTS)}")
         self.true_groups = tuple(dict.fromkeys(groups))
 
-
     def teacher_input(self, obs: TensorDict, estimates: dict[str, torch.Tensor] | None = None) -> torch.Tensor:
         """The teacher's input vector: the estimated groups where the student has no observation."""
         est = self.estimates(obs) if estimates is None else estimates
