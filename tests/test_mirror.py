@@ -79,7 +79,7 @@ def test_mirrored_world_observes_the_mirrored_observations():
     """World 1 starts in the mirror image of world 0 and gets the mirrored actions: after
     the histories have filled, its observations are world 0's, mirrored."""
     env = make_vec_env("CEER/G1Stand-v0", num_envs=2, seed=0, nthread=1, obs_noise=False,
-                       task={"pushes": {"speed_m_s": 0.0}})
+                       task={"pushes": {"speed_m_s": 0.0}, "observations": {"imu_history": 2}})
     env.reset(seed=0)
     rng = np.random.default_rng(3)
     q = env.sim.qpos[0].copy()
@@ -90,7 +90,7 @@ def test_mirrored_world_observes_the_mirrored_observations():
     env.sim.qpos[1], env.sim.qvel[1] = _mirrored_state(q, v)
     env.sim.refresh(np.array([0, 1]))
     act_m = mirror.action_mirror()
-    for _ in range(4):  # joint positions are kept for 3 steps, actions for 2
+    for _ in range(4):  # joint positions are kept for 3 steps, actions and the accelerometer for 2
         a0 = rng.uniform(-0.3, 0.3, 29).astype(np.float32)
         env.step(np.stack([a0, mirror.apply(a0, act_m)]))
     assert not (env.terminated | env.truncated).any()

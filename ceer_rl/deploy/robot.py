@@ -3,8 +3,8 @@ PD law itself, and the sensors the policy's observation is built from.
 
 * :func:`build_plant_model`: the robot's MJCF (``ceer_robots.g1``) at ``physics_hz``, its
   position servos replaced by torque motors (ctrl = torque, N m, within the effort limits), with
-  the sensors a G1 has: the pelvis IMU's orientation (``framequat``) and gyro, and each joint's
-  encoder (position and velocity).
+  the sensors a G1 has: the pelvis IMU's orientation (``framequat``), gyro and accelerometer, and each
+  joint's encoder (position and velocity).
 * :class:`G1Plant`: one simulated robot. :meth:`G1Plant.step` runs one policy period: at every
   physics step the motor driver reads its encoders and applies
   ``tau = clip(kp (q* - q) - kd qdot, +-effort)``, as the G1's drivers do.
@@ -28,6 +28,8 @@ from ceer_robots.g1.model import STAND_KEY, build_g1_spec
 
 IMU_QUAT = "deploy_imu_quat"
 IMU_GYRO = "deploy_imu_gyro"
+IMU_VEL = "deploy_imu_linvel"
+"""The IMU site's linear velocity (world frame), from which the plant integrates its accelerometer."""
 ENCODER_POS = "deploy_encoder_pos/"
 ENCODER_VEL = "deploy_encoder_vel/"
 PHYSICS_HZ = 1000
@@ -41,11 +43,13 @@ class SensorNoise:
     imu_orientation_rad: float = 0.01
     """A random rotation (rotation vector, per axis) of the IMU's orientation."""
     gyro_rad_s: float = 0.05
+    accel_m_s2: float = 0.2
+    """The accelerometer's noise on its mean over a policy period."""
     encoder_rad: float = 0.002
     """The encoders' position noise in the observation (the motor driver's own loop reads them clean)."""
 
 
-NO_NOISE = SensorNoise(0.0, 0.0, 0.0)
+NO_NOISE = SensorNoise(0.0, 0.0, 0.0, 0.0)
 DEFAULT_NOISE = SensorNoise()
 
 
@@ -67,6 +71,7 @@ def build_plant_model(contract: StudentContract, physics_hz: int = PHYSICS_HZ) -
     site = mujoco.mjtObj.mjOBJ_SITE
     spec.add_sensor(name=IMU_QUAT, type=mujoco.mjtSensor.mjSENS_FRAMEQUAT, objtype=site, objname=IMU_SITE)
     spec.add_sensor(name=IMU_GYRO, type=mujoco.mjtSensor.mjSENS_GYRO, objtype=site, objname=IMU_SITE)
+    spec.add_sensor(name=IMU_VEL, type=mujoco.mjtSensor.mjSENS_FRAMELINVEL, objtype=site, objname=IMU_SITE)
     for j in contract.joint_names:
         spec.add_sensor(name=ENCODER_POS + j, type=mujoco.mjtSensor.mjSENS_JOINTPOS,
                         objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=j)
@@ -83,6 +88,9 @@ class SensorReading:
     """Orientation of the pelvis (the IMU's, turned to the pelvis frame), (w, x, y, z). Shape: (4,)"""
     gyro_rad_s: np.ndarray
     """Angular velocity of the pelvis in its own frame. Shape: (3,)"""
+    accel_m_s2: np.ndarray
+    """The accelerometer's mean specific force (a - g) over the last policy period, in the pelvis
+    frame (m/s^2; (0, 0, 9.81) upright at rest). Shape: (3,)"""
     joint_pos_rad: np.ndarray
     joint_vel_rad_s: np.ndarray
 
@@ -100,8 +108,15 @@ class G1Plant:
         self.data = mujoco.MjData(self.model)
         self.substeps = physics_hz // contract.policy_hz
         m = self.model
-        self._quat, self._gyro = (slice(m.sensor_adr[m.sensor(n).id], m.sensor_adr[m.sensor(n).id] + m.sensor(n).dim[0])
-                                  for n in (IMU_QUAT, IMU_GYRO))
+        self._quat, self._gyro, self._imu_vel = (
+            slice(m.sensor_adr[m.sensor(n).id], m.sensor_adr[m.sensor(n).id] + m.sensor(n).dim[0])
+            for n in (IMU_QUAT, IMU_GYRO, IMU_VEL))
+        self.gravity_w = m.opt.gravity.copy()
+        self._imu_vel_w = np.zeros(3)
+        """The IMU site's velocity when the last period ended (world frame, m/s)."""
+        self._imu_accel_w = np.zeros(3)
+        """The IMU site's mean acceleration over the last period (world frame, m/s^2): what the
+        accelerometer integrates; an impulse between periods (a kick) is in the next one."""
         self._enc_pos = np.array([m.sensor_adr[m.sensor(ENCODER_POS + j).id] for j in contract.joint_names])
         self._enc_vel = np.array([m.sensor_adr[m.sensor(ENCODER_VEL + j).id] for j in contract.joint_names])
         self._act = np.array([m.actuator(j).id for j in contract.joint_names])
@@ -122,6 +137,8 @@ class G1Plant:
         self.data.qpos[:] = qpos
         self.data.qvel[:] = qvel
         mujoco.mj_forward(self.model, self.data)
+        self._imu_vel_w = self.data.sensordata[self._imu_vel].copy()
+        self._imu_accel_w[:] = 0.0
 
     def sense(self, noise: SensorNoise = NO_NOISE, rng: np.random.Generator | None = None) -> SensorReading:
         """The sensors now (the state after the last :meth:`step` or :meth:`set_state`)."""
@@ -129,12 +146,14 @@ class G1Plant:
         quat = math_np.quat_mul(s[self._quat][None], math_np.quat_conj(self.imu_in_pelvis[None]))[0]
         gyro = math_np.quat_rotate(self.imu_in_pelvis[None], s[self._gyro][None])[0]
         q, qd = s[self._enc_pos].copy(), s[self._enc_vel].copy()
+        accel = math_np.quat_rotate_inverse(quat[None], (self._imu_accel_w - self.gravity_w)[None])[0]
         if rng is not None and noise != NO_NOISE:
             tilt = math_np.rotvec_to_quat(rng.normal(0.0, noise.imu_orientation_rad, (1, 3)))
             quat = math_np.quat_mul(quat[None], tilt)[0]
             gyro = gyro + rng.normal(0.0, noise.gyro_rad_s, 3)
+            accel = accel + rng.normal(0.0, noise.accel_m_s2, 3)
             q = q + rng.normal(0.0, noise.encoder_rad, q.shape)
-        return SensorReading(quat, gyro, q, qd)
+        return SensorReading(quat, gyro, accel, q, qd)
 
     def joint_target(self, action: np.ndarray) -> np.ndarray:
         """The joint position targets (rad) of an action: default + scale * clip(action), within the joints' range."""
@@ -153,6 +172,9 @@ class G1Plant:
             d.ctrl[self._act] = np.clip(tau, -c.effort_limit_nm, c.effort_limit_nm)
             mujoco.mj_step2(m, d)
         mujoco.mj_step1(m, d)  # the sensors and bodies of the state the period ended in
+        vel = d.sensordata[self._imu_vel].copy()
+        self._imu_accel_w = (vel - self._imu_vel_w) / (self.substeps * self.physics_dt)
+        self._imu_vel_w = vel
 
     def refresh(self) -> None:
         """Recompute what is derived from the state after writing ``data.qpos`` or ``data.qvel``."""
@@ -167,6 +189,7 @@ PROPRIO_TERMS: dict[str, ProprioTerm] = {
     "root_ang_vel_b": lambda r, a, c: r.gyro_rad_s,
     "joint_pos_rel": lambda r, a, c: r.joint_pos_rad - c.default_joint_pos_rad,
     "last_action": lambda r, a, c: a,
+    "imu_accel_b": lambda r, a, c: r.accel_m_s2,
 }
 """Each ``proprio`` term the deployment can build, from sensors and its own action history."""
 

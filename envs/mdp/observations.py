@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ceer_envs import math_np
-from ceer_envs.mdp import state
+from ceer_envs.mdp import imu, state
 
 if TYPE_CHECKING:
     from ceer_envs.vector_env import CeerVectorEnv
@@ -20,6 +20,12 @@ def projected_gravity(env: CeerVectorEnv) -> np.ndarray:
 
 def root_ang_vel_b(env: CeerVectorEnv) -> np.ndarray:
     return state.root_ang_vel_b(env)
+
+
+def imu_accel_b(env: CeerVectorEnv) -> np.ndarray:
+    """The pelvis accelerometer's mean specific force over the last step, pelvis frame (m/s^2;
+    ``ceer_envs.mdp.imu``); needs the task's ``accelerometer`` component."""
+    return env.components[imu.ACCELEROMETER].specific_force_b(env)
 
 
 def root_lin_vel_b(env: CeerVectorEnv) -> np.ndarray:

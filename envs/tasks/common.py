@@ -3,22 +3,38 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from ceer_envs import mirror as mir
+from ceer_envs.env_cfg import Component
+from ceer_envs.mdp import imu
 from ceer_envs.mdp import observations as obs
 from ceer_envs.terms import ObsTerm
 
+STANDARD_GRAVITY_M_S2 = 9.81
+"""The accelerometer term's unit (its scale is 1 / this: at rest it reads 1 upwards)."""
 
-def proprio_group(joint_pos_history: int = 3, action_history: int = 2) -> dict[str, ObsTerm]:
+
+def proprio_group(ob: ObservationsCfg) -> dict[str, ObsTerm]:
     """``proprio`` (o_t of the paper): projected gravity, root angular velocity, joint
-    positions over the last K steps, the last L actions; what the real robot measures."""
-    return {
+    positions over the last K steps, the last L actions, and with ``imu_history`` the pelvis
+    accelerometer (in g); what the real robot measures. Its components: :func:`proprio_components`."""
+    terms = {
         "projected_gravity": ObsTerm(obs.projected_gravity, noise_std=0.05, mirror=mir.vectors),
         "root_ang_vel_b": ObsTerm(obs.root_ang_vel_b, noise_std=0.2, scale=0.25, mirror=mir.pseudovectors),
-        "joint_pos_rel": ObsTerm(obs.joint_pos_rel, noise_std=0.01, history=joint_pos_history, mirror=mir.joints),
-        "last_action": ObsTerm(obs.last_action, history=action_history, mirror=mir.joints),
+        "joint_pos_rel": ObsTerm(obs.joint_pos_rel, noise_std=0.01, history=ob.joint_pos_history, mirror=mir.joints),
+        "last_action": ObsTerm(obs.last_action, history=ob.action_history, mirror=mir.joints),
     }
+    if ob.imu_history:  # after the others: a checkpoint without it widens (zero weights)
+        terms["imu_accel_b"] = ObsTerm(obs.imu_accel_b, noise_std=0.05, scale=1.0 / STANDARD_GRAVITY_M_S2,
+                                       history=ob.imu_history, mirror=mir.vectors)
+    return terms
+
+
+def proprio_components(ob: ObservationsCfg) -> dict[str, Callable[..., Component]]:
+    """The per-world state :func:`proprio_group`'s terms need (the accelerometer's last velocity)."""
+    return {imu.ACCELEROMETER: imu.Accelerometer} if ob.imu_history else {}
 
 
 def _check_range(where: str, value, low_min: float = 0.0) -> tuple[float, float]:
@@ -57,6 +73,8 @@ class ObservationsCfg:
     """Steps of joint positions in ``proprio``."""
     action_history: int = 2
     """Past actions in ``proprio``."""
+    imu_history: int = 0
+    """Steps of the pelvis accelerometer's reading in ``proprio`` (0: not observed)."""
     noise: bool = True
     """Each term's Gaussian noise (off for evaluation)."""
 
@@ -64,6 +82,9 @@ class ObservationsCfg:
         for name in ("joint_pos_history", "action_history"):
             if getattr(self, name) < 1:
                 raise ValueError(f"task.observations.{name}: {getattr(self, name)}; expected at least 1")
+        if self.imu_history < 0:
+            raise ValueError(f"task.observations.imu_history: {self.imu_history}; expected 0 (no accelerometer) "
+                             "or more steps")
 
 
 class RewardWeights:

@@ -10,7 +10,7 @@ from ceer_envs.mdp import events
 from ceer_envs.mdp import observations as obs
 from ceer_envs.mdp import rewards as rew
 from ceer_envs.mdp import terminations as term
-from ceer_envs.tasks.common import ObservationsCfg, PushCfg, RewardWeights, proprio_group
+from ceer_envs.tasks.common import ObservationsCfg, PushCfg, RewardWeights, proprio_components, proprio_group
 from ceer_envs.terms import ObsTerm, Term, TerminationTerm, with_weights
 
 STAND_ROOT_HEIGHT_M = 0.75
@@ -44,7 +44,7 @@ class StandTaskCfg:
 def make_stand_cfg(cfg: StandTaskCfg | None = None) -> EnvCfg:
     """The standing task: hold the default pose while kicks push the pelvis in x and y."""
     cfg = cfg or StandTaskCfg()
-    proprio = proprio_group(cfg.observations.joint_pos_history, cfg.observations.action_history)
+    proprio = proprio_group(cfg.observations)
     privileged = {
         "root_lin_vel_b": ObsTerm(obs.root_lin_vel_b, mirror=mir.vectors),
         "root_height": ObsTerm(obs.root_height, mirror=mir.identity),
@@ -78,6 +78,7 @@ def make_stand_cfg(cfg: StandTaskCfg | None = None) -> EnvCfg:
         reset=Term(events.reset_default_pose, params={"joint_pos_noise_rad": 0.1, "root_vel_noise": 0.1}),
         events={events.PUSH_EVENT: IntervalEvent(events.push_root, cfg.pushes.interval_s,
                                                  {"max_speed_xy": cfg.pushes.speed_m_s})},
+        components=proprio_components(cfg.observations),
         episode_length_s=cfg.episode_length_s,
         obs_noise=cfg.observations.noise,
     )

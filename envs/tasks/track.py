@@ -16,7 +16,7 @@ from ceer_envs.mdp import tracking as trk
 from ceer_envs.mdp.forces import POINT_NAMES, make_spring_forces
 from ceer_envs.mdp.motion_reference import make_motion_reference
 from ceer_envs.mdp.randomization import make_randomization
-from ceer_envs.tasks.common import proprio_group
+from ceer_envs.tasks.common import proprio_components, proprio_group
 from ceer_envs.tasks.track_cfg import FALL_TERMS, TrackTaskCfg
 from ceer_envs.terms import ObsTerm, Term, TerminationTerm, with_weights
 from ceer_robots.g1 import CollisionSet, G1Options
@@ -26,7 +26,7 @@ def make_track_cfg(cfg: TrackTaskCfg | None = None) -> EnvCfg:
     """The tracking task's env config from its typed settings (default: the shipped recipe's)."""
     cfg = cfg or TrackTaskCfg()
     mo, ob, te = cfg.motion, cfg.observations, cfg.terminations
-    proprio = proprio_group(ob.joint_pos_history, ob.action_history)
+    proprio = proprio_group(ob)
     ref_joints = {
         "ref_joint_pos": ObsTerm(trk.ref_joint_pos, mirror=mir.joints),
         "ref_joint_vel": ObsTerm(trk.ref_joint_vel, scale=0.05, mirror=mir.joints),
@@ -99,6 +99,7 @@ def make_track_cfg(cfg: TrackTaskCfg | None = None) -> EnvCfg:
     if cfg.randomization.enabled:
         components["randomization"] = make_randomization(cfg.randomization)
     components["forces"] = make_spring_forces(cfg.forces)
+    components.update(proprio_components(ob))  # last: its reset reads the state the others set
     evts = {}
     if cfg.pushes.speed_m_s > 0:
         evts[events.PUSH_EVENT] = IntervalEvent(events.push_root, cfg.pushes.interval_s,
