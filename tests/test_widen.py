@@ -22,13 +22,17 @@ def _cfg(*overrides):
                                                         *overrides])
 
 
-def test_the_widened_teacher_acts_as_the_shipped_one_whatever_the_new_inputs():
+@pytest.mark.parametrize("override, group, old_width, added", [
+    ("task.observations.ref_root=true", "ref_joints", 58, ["ref_root_lin_vel", "ref_root_ang_vel", "root_target"]),
+    ("task.observations.imu_history=3", "proprio", 151, ["imu_accel_b"]),  # inside the actor's input
+])
+def test_the_widened_teacher_acts_as_the_shipped_one_whatever_the_new_inputs(override, group, old_width, added):
     teacher = load_checkpoint(ROOT / "checkpoints" / "teacher" / "model.pt")
     shipped_cfg = load_run_config(ROOT / "checkpoints" / "teacher" / "config.yaml")
-    narrow_cfg, wide_cfg = _cfg(), _cfg("task.observations.ref_root=true")
+    narrow_cfg, wide_cfg = _cfg(), _cfg(override)
     narrow_env, wide_env = make_env(narrow_cfg), make_env(wide_cfg)
     old, new = narrow_env.observation_layout(), wide_env.observation_layout()
-    assert [t["term"] for t in new["ref_joints"]][-3:] == ["ref_root_lin_vel", "ref_root_ang_vel", "root_target"]
+    assert [t["term"] for t in new[group]][-len(added):] == added
     wide = widen_inputs(teacher, runner_cfg(shipped_cfg)["obs_groups"], old, new)
     assert wide["actor_state_dict"]["mlp.0.weight"].shape == (256, 351)
     narrow_runner = make_runner(narrow_env, runner_cfg(narrow_cfg), log_dir=None)
@@ -36,9 +40,9 @@ def test_the_widened_teacher_acts_as_the_shipped_one_whatever_the_new_inputs():
     wide_runner = make_runner(wide_env, runner_cfg(wide_cfg), log_dir=None)
     load_networks(wide_runner, wide)
     obs = RslVecEnv(wide_env).get_observations()
-    obs["ref_joints"][:, 58:] = torch.randn(3, 9) * 3.0  # the added inputs, anything
+    obs[group][:, old_width:] = torch.randn(3, 9) * 3.0  # the added inputs, anything
     narrow_obs = obs.clone()
-    narrow_obs["ref_joints"] = obs["ref_joints"][:, :58]
+    narrow_obs[group] = obs[group][:, :old_width]
     with torch.no_grad():
         torch.testing.assert_close(wide_runner.alg.actor(obs), narrow_runner.alg.actor(narrow_obs))
         torch.testing.assert_close(wide_runner.alg.critic(obs), narrow_runner.alg.critic(narrow_obs))
