@@ -12,13 +12,17 @@ held-out clips, or any others.
 ``driver``: another policy (a student, or the teacher) plays instead, in its run's task, and the
 student's estimators are judged on its frames: two students' estimators then meet the same states,
 where on their own rollouts each meets its own (a student that stumbles more makes its estimator's
-task harder). The groups the estimators read and rebuild must have the same layout in both runs.
+task harder). One env plays: the driver's task when it observes every term the student reads
+(each with the same width, history and scale), else the student's when it observes every term
+the driver reads; each policy reads its own terms of it (a student given a sensor its driver
+lacks is judged on the driver's frames).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import torch
 from tensordict import TensorDict
 
@@ -35,22 +39,27 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
     _, cfg = load_tracking_run(policy)
     student = student_policy(policy)[0].student
     n = max(1, min(num_envs, episodes))
-    drive = None
+    drive, student_view, driver_view = None, None, None
     if driver is not None:
         driver_ckpt, driver_cfg = load_tracking_run(driver)
-        env = make_eval_env(driver_cfg, motions, pushes, n, seed)
-        _check_same_layout(make_eval_env(cfg, motions, pushes, 1, seed).observation_layout(),
-                           env.observation_layout(), policy, driver)
+        driver_shapes = make_eval_env(driver_cfg, motions, pushes, 1, seed)
+        ours = make_eval_env(cfg, motions, pushes, 1, seed).observation_layout()
+        theirs = driver_shapes.observation_layout()
+        student_view = _view(theirs, ours, (*TEACHER_GROUPS, "command_ee"))
+        if student_view is None:
+            driver_view = _view(ours, theirs, list(theirs))
+            if driver_view is None:
+                raise ValueError(_layout_mismatch(ours, theirs, policy, driver))
+        env = make_eval_env(driver_cfg if student_view is not None else cfg, motions, pushes, n, seed)
+        drive = load_policy(driver_ckpt, driver_shapes, runner_cfg(driver_cfg))
     else:
         env = make_eval_env(cfg, motions, pushes, n, seed)
     names = te.clip_names(env)
     te.play_clips(env, [i % len(names) for i in range(episodes)])
     env.reset(seed=seed)
-    if driver is not None:
-        drive = load_policy(driver_ckpt, env, runner_cfg(driver_cfg))
     spans = teacher_spans(student.teacher_dims)
     estimated_groups = [g for g in TEACHER_GROUPS if g in student.estimators]
-    layout = env.observation_layout()
+    layout = ours if driver is not None else env.observation_layout()  # the student's terms, as it reads them
     terms = {g: {t["term"]: slice(t["start"], t["stop"]) for t in layout[g]} for g in estimated_groups}
     term_sums = {g: dict.fromkeys(terms[g], 0.0) for g in estimated_groups}
     term_base = {g: dict.fromkeys(terms[g], 0.0) for g in estimated_groups}
@@ -59,13 +68,15 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
     while finished_episodes < episodes:
         live = te.episode_ids(env) >= 0
         observed = env.observations()
-        obs = TensorDict({k: torch.from_numpy(v.copy()) for k, v in observed.items()}, batch_size=[env.num_envs])
+        obs = TensorDict({k: torch.from_numpy(v.copy()) for k, v in _read(observed, student_view).items()},
+                         batch_size=[env.num_envs])
         with torch.inference_mode():
             est = student.estimates(obs)
             x = student.teacher_input(obs, est)
             estimated = student.obs_normalizer(x).numpy()
             true = student.obs_normalizer(student.true_teacher_input(obs)).numpy()
-            actions = drive(observed) if drive is not None else student.student_action_mean(obs, est).numpy()
+            actions = (drive(_read(observed, driver_view)) if drive is not None
+                       else student.student_action_mean(obs, est).numpy())
         for g in estimated_groups:
             err = (estimated[:, spans[g]] - true[:, spans[g]])[live] ** 2
             sq = true[:, spans[g]][live] ** 2
@@ -85,13 +96,31 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
             "groups": {g: _group_errors(terms[g], term_sums[g], term_base[g], frames) for g in estimated_groups}}
 
 
-def _check_same_layout(student: dict, driver: dict, policy: Path, driver_path: Path) -> None:
-    """The groups the student's estimators read and rebuild, term by term, in both runs' tasks."""
-    for g in (*TEACHER_GROUPS, "command_ee"):
-        if student.get(g) != driver.get(g):
-            theirs, ours = ([t["term"] for t in layout.get(g, [])] for layout in (driver, student))
-            raise ValueError(f"--driver {driver_path}: its task's {g} group is laid out otherwise than {policy}'s "
-                             f"({theirs} against {ours}); the estimators cannot read it")
+def _view(wide: dict, narrow: dict, groups) -> dict[str, np.ndarray] | None:
+    """Where ``narrow``'s terms of ``groups`` sit in ``wide``'s (observation layouts): per group the
+    columns to read, in ``narrow``'s order; None if a term is missing or laid out otherwise."""
+    view = {}
+    for g in groups:
+        have = {t["term"]: t for t in wide.get(g, [])}
+        cols: list[int] = []
+        for t in narrow.get(g, []):
+            w = have.get(t["term"])
+            if w is None or any(w.get(k) != t.get(k) for k in ("width", "history", "scale")):
+                return None
+            cols += range(w["start"], w["stop"])
+        view[g] = np.array(cols, dtype=np.int64)
+    return view
+
+
+def _read(observed: dict[str, np.ndarray], view: dict[str, np.ndarray] | None) -> dict[str, np.ndarray]:
+    return observed if view is None else {g: observed[g][:, cols] for g, cols in view.items()}
+
+
+def _layout_mismatch(ours: dict, theirs: dict, policy: Path, driver: Path) -> str:
+    g = next(g for g in (*TEACHER_GROUPS, "command_ee", *theirs) if ours.get(g) != theirs.get(g))
+    names = [[t["term"] for t in layout.get(g, [])] for layout in (theirs, ours)]
+    return (f"--driver {driver}: its task's {g} group ({names[0]}) and {policy}'s ({names[1]}): neither task "
+            "observes every term the other's policy reads, so no env serves both")
 
 
 def _group_errors(terms: dict[str, slice], sums: dict[str, float], base: dict[str, float], frames: int) -> dict:

@@ -494,7 +494,7 @@ def load_policy(checkpoint: Path, env: CeerVectorEnv, train_cfg: dict, true_grou
 
     def act(observations: dict[str, np.ndarray]) -> np.ndarray:
         obs = TensorDict({g: torch.from_numpy(b.copy()) for g, b in observations.items()},
-                         batch_size=[env.num_envs])
+                         batch_size=[len(next(iter(observations.values())))])  # any number of worlds
         with torch.inference_mode():
             return policy(obs).numpy()
 
