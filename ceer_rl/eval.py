@@ -13,6 +13,8 @@
   ceer-eval estimators --policy STUDENT [--split held_out | --motions PATH...] [--pushes P] [--out DIR]
                      [--driver POLICY]
                                                           (f_q's and f_p's normalised errors on clips)
+  ceer-eval fit-estimator --policy STUDENT [--imu-readings H...] [--noise on|off] [--out DIR]
+                                                          (f_p's inputs fitted offline: ceer_rl.estimator_fit)
   ceer-eval scorecard --policy STUDENT [--episodes-per-clip N] [--out DIR] [--benchmarks FILE] [--media DIR]
                                                           (the student's acceptance numbers, ceer_rl.scorecard)
   ceer-eval compare --policies PATH... [--split held_out | --motions PATH...] [--pushes P]
@@ -329,6 +331,18 @@ def main(argv: list[str] | None = None) -> int:
     es.add_argument("--out", type=Path, default=Path("eval_out"))
     es.add_argument("--driver", type=Path, default=None, metavar="POLICY",
                     help="this policy plays (a student or a teacher); the estimators are judged on its frames")
+    fe = sub.add_parser("fit-estimator", help="what f_p could reach from the student's inputs (and the pelvis "
+                                              "accelerometer), fitted offline on its training env's frames")
+    fe.add_argument("--policy", type=Path, required=True)
+    fe.add_argument("--imu-readings", type=int, nargs="+", default=[0, 3, 25], metavar="H",
+                    help="one fit per count of the accelerometer's newest readings (0: none)")
+    fe.add_argument("--noise", choices=("on", "off"), default="on", help="the training's observation noise")
+    fe.add_argument("--train-steps", type=int, default=1300)
+    fe.add_argument("--test-steps", type=int, default=350)
+    fe.add_argument("--num-envs", type=int, default=64)
+    fe.add_argument("--epochs", type=int, default=30)
+    fe.add_argument("--seed", type=int, default=11, help="the training frames' env seed (the test's: +1)")
+    fe.add_argument("--out", type=Path, default=Path("eval_out"))
     sc = sub.add_parser("scorecard", help="a student's acceptance numbers: unseen clips, root commands, sim2sim")
     sc.add_argument("--policy", type=Path, required=True)
     sc.add_argument("--episodes-per-clip", type=int, default=4)
@@ -379,6 +393,12 @@ def main(argv: list[str] | None = None) -> int:
         return _report(lambda: estimator_errors(args.policy, args.motions or split_clips(args.split), args.pushes,
                                                 args.episodes, args.seed, args.num_envs, args.driver),
                        format_estimators, args.out / "estimators.json")
+    if args.cmd == "fit-estimator":
+        from ceer_rl.estimator_fit import fit_estimator, format_fit
+
+        return _report(lambda: fit_estimator(args.policy, args.imu_readings, args.noise == "on", args.train_steps,
+                                             args.test_steps, args.num_envs, args.epochs, args.seed),
+                       format_fit, args.out / "fit_estimator.json")
     if args.cmd == "scorecard":
         from ceer_rl.scorecard import format_scorecard, scorecard, write_scorecard_benchmarks
 
