@@ -54,11 +54,10 @@ def _imu_readings(layout: dict) -> int:
     return next((t["history"] for t in layout["proprio"] if t["term"] == IMU_TERM), 0)
 
 
-def record_frames(policy: Path, steps: int, seed: int, num_envs: int, noise: bool, imu_history: int) -> dict:
-    """The student playing ``steps`` steps in its training env (the first 50 of each world dropped:
-    its start); its observation groups per frame, and the recording env's layout."""
-    _, cfg = load_tracking_run(policy)
-    student = student_policy(policy)[0].student
+def record_frames(cfg, student, steps: int, seed: int, num_envs: int, noise: bool, imu_history: int) -> dict:
+    """``student`` (an ``EERootStudent``) playing ``steps`` steps in its run's (``cfg``) training env
+    (the first 50 of each world dropped: its start); its observation groups per frame, and the
+    recording env's layout."""
     own = make_env(cfg, num_envs=1, seed=seed).observation_layout()
     task = task_of(cfg)
     readings = max(imu_history, _imu_readings(own))
@@ -138,8 +137,8 @@ def fit_estimator(policy: Path, imu_readings: list[int], noise: bool = True, tra
     _, cfg = load_tracking_run(policy)
     student = student_policy(policy)[0].student
     hidden = list(runner_cfg(cfg)["actor"]["estimator_hidden_dims"])
-    train = record_frames(policy, train_steps, seed, num_envs, noise, max(imu_readings))
-    test = record_frames(policy, test_steps, seed + 1, num_envs, noise, max(imu_readings))
+    train = record_frames(cfg, student, train_steps, seed, num_envs, noise, max(imu_readings))
+    test = record_frames(cfg, student, test_steps, seed + 1, num_envs, noise, max(imu_readings))
     y_train = _normalised_privileged(student, train, train["privileged"])
     y_test = _normalised_privileged(student, test, test["privileged"])
     obs = TensorDict({"proprio": torch.from_numpy(test["proprio"][:, test["student_columns"]]),
