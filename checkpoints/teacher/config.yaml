@@ -108,6 +108,7 @@ task:
   observations:
     joint_pos_history: 3
     action_history: 2
+    imu_history: 0
     noise: true
     ref_root: false
   episode_length_s: 10.0
