@@ -25,29 +25,28 @@ from tensordict import TensorDict
 from ceer_rl.config import make_env, runner_cfg, task_of
 from ceer_rl.eval import load_tracking_run
 from ceer_rl.export import student_policy
+from ceer_rl.layout_columns import layout_columns
 from ceer_rl.student import TEACHER_GROUPS, teacher_spans
 
 IMU_TERM = "imu_accel_b"
 
 
 def proprio_columns(layout: dict, imu_readings: int, other_terms: list[dict] | None = None) -> np.ndarray:
-    """Columns of ``layout``'s ``proprio``: every term but the accelerometer, then its ``imu_readings``
-    newest readings. ``other_terms``: the non-accelerometer terms a policy reads, which must be laid
-    out as here."""
+    """Columns of ``layout``'s ``proprio``: ``other_terms`` (the non-accelerometer terms a policy
+    reads; default every term of ``layout`` but the accelerometer), then the accelerometer's
+    ``imu_readings`` newest readings."""
     terms = layout["proprio"]
-    others = [t for t in terms if t["term"] != IMU_TERM]
-    if other_terms is not None:
-        key = [(t["term"], t["width"], t["history"], t["scale"]) for t in others]
-        if key != [(t["term"], t["width"], t["history"], t["scale"]) for t in other_terms]:
-            raise ValueError(f"fit-estimator: the student's proprio terms {[t['term'] for t in other_terms]} are "
-                             f"laid out otherwise than its task's {[t['term'] for t in others]}")
-    cols = [c for t in others for c in range(t["start"], t["stop"])]
+    wanted = [t for t in terms if t["term"] != IMU_TERM] if other_terms is None else list(other_terms)
     if imu_readings:
-        imu = next(t for t in terms if t["term"] == IMU_TERM)
+        imu = next((t for t in terms if t["term"] == IMU_TERM), {"history": 0})
         if imu_readings > imu["history"]:
             raise ValueError(f"fit-estimator: {imu_readings} accelerometer readings asked, {imu['history']} recorded")
-        cols += range(imu["start"], imu["start"] + imu["width"] * imu_readings)
-    return np.array(cols, dtype=np.int64)
+        wanted.append({**imu, "history": imu_readings})
+    view = layout_columns(layout, {"proprio": wanted}, ["proprio"])
+    if view is None:
+        raise ValueError(f"fit-estimator: the student's proprio terms {[t['term'] for t in wanted]} are not all "
+                         f"in its task's {[t['term'] for t in terms]} with their width, scale and history")
+    return view["proprio"]
 
 
 def _imu_readings(layout: dict) -> int:

@@ -13,7 +13,7 @@ held-out clips, or any others.
 student's estimators are judged on its frames: two students' estimators then meet the same states,
 where on their own rollouts each meets its own (a student that stumbles more makes its estimator's
 task harder). One env plays: the driver's task when it observes every term the student reads
-(each with the same width, history and scale), else the student's when it observes every term
+(each with the same width and scale and at least its history), else the student's when it observes every term
 the driver reads; each policy reads its own terms of it (a student given a sensor its driver
 lacks is judged on the driver's frames).
 """
@@ -30,6 +30,7 @@ from ceer_envs.tasks import track_eval as te
 from ceer_rl.config import runner_cfg
 from ceer_rl.eval import load_tracking_run, make_eval_env
 from ceer_rl.export import student_policy
+from ceer_rl.layout_columns import layout_columns
 from ceer_rl.rsl_adapter import load_policy
 from ceer_rl.student import TEACHER_GROUPS, teacher_spans
 
@@ -45,9 +46,9 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
         driver_shapes = make_eval_env(driver_cfg, motions, pushes, 1, seed)
         ours = make_eval_env(cfg, motions, pushes, 1, seed).observation_layout()
         theirs = driver_shapes.observation_layout()
-        student_view = _view(theirs, ours, (*TEACHER_GROUPS, "command_ee"))
+        student_view = layout_columns(theirs, ours, (*TEACHER_GROUPS, "command_ee"))
         if student_view is None:
-            driver_view = _view(ours, theirs, list(theirs))
+            driver_view = layout_columns(ours, theirs, list(theirs))
             if driver_view is None:
                 raise ValueError(_layout_mismatch(ours, theirs, policy, driver))
         env = make_eval_env(driver_cfg if student_view is not None else cfg, motions, pushes, n, seed)
@@ -94,22 +95,6 @@ def estimator_errors(policy: Path, motions: list[Path], pushes: str = "off", epi
             "motions": [str(m) for m in motions], "pushes": pushes, "seed": seed, "episodes": episodes,
             "frames": frames,
             "groups": {g: _group_errors(terms[g], term_sums[g], term_base[g], frames) for g in estimated_groups}}
-
-
-def _view(wide: dict, narrow: dict, groups) -> dict[str, np.ndarray] | None:
-    """Where ``narrow``'s terms of ``groups`` sit in ``wide``'s (observation layouts): per group the
-    columns to read, in ``narrow``'s order; None if a term is missing or laid out otherwise."""
-    view = {}
-    for g in groups:
-        have = {t["term"]: t for t in wide.get(g, [])}
-        cols: list[int] = []
-        for t in narrow.get(g, []):
-            w = have.get(t["term"])
-            if w is None or any(w.get(k) != t.get(k) for k in ("width", "history", "scale")):
-                return None
-            cols += range(w["start"], w["stop"])
-        view[g] = np.array(cols, dtype=np.int64)
-    return view
 
 
 def _read(observed: dict[str, np.ndarray], view: dict[str, np.ndarray] | None) -> dict[str, np.ndarray]:

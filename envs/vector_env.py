@@ -114,6 +114,21 @@ class CeerVectorEnv(VectorEnv):
         self._compute_obs(ids)
         return self._obs_copy(), {}
 
+    def reset_to(self, qpos: np.ndarray, qvel: np.ndarray):
+        """Reset every world into a given state in place of the task's reset: ``qpos`` (num_envs, nq)
+        and ``qvel`` (num_envs, nv), the joint targets at the joints; all else as ``reset`` leaves it
+        (episode counters, actions, pushes, event timers and components restarted, observation
+        histories filled)."""
+        n = self.num_envs
+        qpos, qvel = np.asarray(qpos, np.float64), np.asarray(qvel, np.float64)
+        if qpos.shape != (n, self.model.nq) or qvel.shape != (n, self.model.nv):
+            raise ValueError(f"reset_to: qpos {qpos.shape} and qvel {qvel.shape}, expected ({n}, {self.model.nq}) "
+                             f"and ({n}, {self.model.nv})")
+        ids = np.arange(n)
+        self._reset_worlds(ids, (qpos, qvel))
+        self._compute_obs(ids)
+        return self._obs_copy(), {}
+
     def step(self, actions):
         info = self.step_inplace(actions)
         return (self._obs_copy(), self.rewards.reward.copy(), self.terminated.copy(),
@@ -220,10 +235,13 @@ class CeerVectorEnv(VectorEnv):
         for grp in self.obs_groups.values():
             grp.compute(self, reset_ids)
 
-    def _reset_worlds(self, ids: np.ndarray) -> None:
+    def _reset_worlds(self, ids: np.ndarray, state: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         if len(ids) == 0:
             return
-        self.cfg.reset.func(self, ids, **self.cfg.reset.params)
+        if state is None:
+            self.cfg.reset.func(self, ids, **self.cfg.reset.params)
+        else:
+            self.sim.set_state(ids, state[0], state[1], state[0][:, 7:])
         self.episode_length[ids] = 0
         self.action[ids] = 0.0
         self.prev_action[ids] = 0.0

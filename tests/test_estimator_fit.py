@@ -23,8 +23,10 @@ def test_a_fit_reads_the_proprio_terms_and_the_newest_accelerometer_readings():
     np.testing.assert_array_equal(proprio_columns(LAYOUT, 2), [0, 1, 2, 12, 13, 14, 15, 3, 4, 5, 6, 7, 8])
     with pytest.raises(ValueError, match="4 accelerometer readings asked, 3 recorded"):
         proprio_columns(LAYOUT, 4)
-    with pytest.raises(ValueError, match=r"the student's proprio terms \['gravity'\] are laid out otherwise"):
-        proprio_columns(LAYOUT, 0, [_term("gravity", 0, 3)])
+    np.testing.assert_array_equal(proprio_columns(LAYOUT, 1, [_term("joints", 0, 2)]), [12, 13, 3, 4, 5])
+    with pytest.raises(ValueError, match=r"the student's proprio terms \['gravity'\] are not all in its task's "
+                                         r"\['gravity', 'imu_accel_b', 'joints'\] with their width, scale and history"):
+        proprio_columns(LAYOUT, 0, [_term("gravity", 0, 4)])
 
 
 def test_the_offline_fit_learns_a_smooth_map():

@@ -28,12 +28,10 @@ def _imu(env) -> np.ndarray:
 
 
 def _place(env, height_m: float, quat=(1.0, 0.0, 0.0, 0.0)) -> None:
-    """World 0 in the default pose at rest, its pelvis at ``height_m``, as a reset leaves it."""
+    """Every world reset into the default pose at rest, its pelvis at ``height_m``."""
     q = env.stand_qpos.copy()
     q[2], q[3:7] = height_m, quat
-    env.sim.set_state(np.array([0]), q[None], np.zeros((1, env.model.nv)), q[None, 7:])
-    env.components[ACCELEROMETER].reset(env, np.array([0]))
-    env._compute_obs(np.array([0]))
+    env.reset_to(np.tile(q, (env.num_envs, 1)), np.zeros((env.num_envs, env.model.nv)))
 
 
 def test_after_a_reset_the_accelerometer_reads_gravity_alone():

@@ -340,8 +340,10 @@ def test_estimators_judged_on_a_drivers_frames():
 
 def test_a_driver_and_a_student_read_their_own_terms_of_one_env():
     """The layouts' views: a group with an added term (the accelerometer) is read without it by the
-    policy that lacks it; a term laid out otherwise, or missing both ways, has no view."""
-    from ceer_rl.estimators_report import _layout_mismatch, _view
+    policy that lacks it, a longer history by its newest values; a term missing, of another width or
+    scale, or with less history, has no view."""
+    from ceer_rl.estimators_report import _layout_mismatch
+    from ceer_rl.layout_columns import layout_columns as _view
 
     def term(name, start, width, history=1):
         return {"term": name, "start": start, "stop": start + width * history, "width": width, "history": history,
@@ -357,7 +359,14 @@ def test_a_driver_and_a_student_read_their_own_terms_of_one_env():
                                                          for t in narrow["proprio"]]]}
     np.testing.assert_array_equal(_view(moved, narrow, ["proprio"])["proprio"], np.arange(3, 10))
     longer = {**narrow, "proprio": [term("gravity", 0, 3), term("joints", 3, 2, history=3)]}
-    assert _view(longer, narrow, ["proprio"]) is None and _view(narrow, longer, ["proprio"]) is None
+    np.testing.assert_array_equal(_view(longer, narrow, ["proprio"])["proprio"], np.arange(7))
+    assert _view(narrow, longer, ["proprio"]) is None
+    rescaled = {**narrow, "proprio": [{**narrow["proprio"][0], "scale": 2.0}, narrow["proprio"][1]]}
+    assert _view(rescaled, narrow, ["proprio"]) is None
+    imu_later = {**narrow, "proprio": [term("imu", 0, 3, history=4), {**narrow["proprio"][1], "start": 12,
+                                                                      "stop": 16}]}
+    reads = {"proprio": [term("joints", 0, 2, history=1), term("imu", 0, 3, history=2)]}
+    np.testing.assert_array_equal(_view(imu_later, reads, ["proprio"])["proprio"], [12, 13, 0, 1, 2, 3, 4, 5])
     other = {**narrow, "privileged": [term("b", 0, 3)]}
     assert _layout_mismatch({**narrow, "privileged": [term("a", 0, 3)]}, other, Path("S"), Path("D")) == (
         "--driver D: its task's privileged group (['b']) and S's (['a']): neither task observes every term the "

@@ -92,6 +92,25 @@ def test_auto_reset_of_one_world():
     assert info["log"]["Episode_Termination/fell"] == 1.0
 
 
+def test_reset_to_puts_every_world_in_the_given_state_as_a_reset_leaves_it():
+    """The given pelvis heights are observed, counters and actions restart, and a bad shape is
+    refused before anything changes."""
+    env = make_vec_env("CEER/G1Stand-v0", num_envs=2, seed=0, nthread=1)
+    env.reset(seed=0)
+    _rollout(env, 3, seed=1)
+    q = np.tile(env.stand_qpos, (2, 1))
+    q[:, 2] = [0.9, 1.1]
+    obs, _ = env.reset_to(q, np.zeros((2, env.model.nv)))
+    h = env.obs_groups["privileged"].slices["root_height"].start
+    np.testing.assert_allclose(obs["privileged"][:, h], [0.9, 1.1], atol=1e-6)
+    np.testing.assert_allclose(env.sim.qpos, q)
+    np.testing.assert_allclose(env.sim.ctrl, q[:, 7:])
+    assert (env.episode_length == 0).all() and not env.action.any() and not env.push_vel_w.any()
+    with pytest.raises(ValueError, match=r"reset_to: qpos \(1, 36\) and qvel \(2, 35\), expected \(2, 36\)"):
+        env.reset_to(q[:1], np.zeros((2, env.model.nv)))
+    np.testing.assert_allclose(env.sim.qpos, q)
+
+
 def test_time_out_truncates():
     env = make_vec_env("CEER/G1Stand-v0", num_envs=2, seed=0, nthread=1)
     env.reset(seed=0)
