@@ -9,10 +9,11 @@ data, with every evaluation given by ``--eval results.json ...``) and ``curve.cs
 curve from the run's TensorBoard logs). ``--parent-card CARD.json``: the card of the shipped
 checkpoint the run was resumed from, whose curve and wall time come first.
 
-A student (``stage=student``) ships with its ONNX file (``ceer-export onnx``: ``OUT/policy.onnx``)
-and without its optimizer state, so that the folder stays within ``STUDENT_MAX_BYTES``; training
-from it starts a fresh optimizer. ``--scorecard OUT/scorecard.json`` (``ceer-eval scorecard`` on the
-shipped folder, then ship again with it): the card gives its checks and links its video and plot.
+A student (``stage=student``) ships with its ONNX file (``ceer-export onnx``: ``OUT/policy.onnx``),
+without its optimizer state and with its labelling teacher without the estimators' copy, so that
+the folder stays within ``STUDENT_MAX_BYTES``; training from it starts a fresh optimizer.
+``--scorecard OUT/scorecard.json`` (``ceer-eval scorecard`` on the shipped folder, then ship again
+with it): the card gives its checks and links its video and plot.
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ from ceer_rl.rsl_adapter import (
     load_checkpoint,
     read_curve,
 )
+from ceer_rl.student import labelling_teacher_state
 from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES
 
 PACKAGES = ("mujoco", "torch", "rsl-rl-lib", "gymnasium", "numpy", "hydra-core")
@@ -303,6 +305,8 @@ def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = Non
     student = cfg.stage.name == "student"
     if student:
         state = {k: v for k, v in state.items() if k != "optimizer_state_dict"}
+        if "teacher_state_dict" in state:  # a save before the labelling teacher's state was trimmed
+            state["teacher_state_dict"] = labelling_teacher_state(state["teacher_state_dict"])
     # every file is made in a staging folder beside ``out`` and moved in only when all of them are
     # (a bad results.json, a failed ONNX check or an oversized folder changes nothing in ``out``)
     stage = out.parent / f".{out.name}.staging"

@@ -37,6 +37,12 @@ ESTIMATOR_PREFIX = ("estimators.", "input_normalizer.")
 """The student's own parameters; the teacher's checkpoint has everything else."""
 
 
+def labelling_teacher_state(state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """The part of a frozen labelling teacher's state (an ``EERootStudent``'s) that labels: the
+    teacher's normaliser, MLP and action noise; its copy of the estimators never runs."""
+    return {k: v for k, v in state.items() if not k.startswith(ESTIMATOR_PREFIX)}
+
+
 def teacher_spans(dims: dict[str, int]) -> dict[str, slice]:
     """Where each group of ``TEACHER_GROUPS`` (``dims``: its width) sits in the teacher's input."""
     spans, start = {}, 0
@@ -192,7 +198,8 @@ class StudentPPO(PPO):
 
     The teacher is a frozen copy of the student's policy as it was initialised from the teacher's
     checkpoint (:meth:`init_from_teacher`), fed the true groups; checkpoints keep it
-    (``teacher_state_dict``), so a resumed run labels with the same teacher.
+    (``teacher_state_dict``, without the copy's estimators: :func:`labelling_teacher_state`), so a
+    resumed run labels with the same teacher.
     """
 
     def __init__(self, actor, critic, storage, imitation: bool = False, imitation_coef: float = 1.0,
@@ -291,7 +298,7 @@ class StudentPPO(PPO):
         return self._mean(sums, n)
 
     def save(self) -> dict:
-        return {**super().save(), "teacher_state_dict": self.teacher.state_dict()}
+        return {**super().save(), "teacher_state_dict": labelling_teacher_state(self.teacher.state_dict())}
 
     def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
         """A student checkpoint (with its labelling teacher), or a teacher's, which only initialises
@@ -301,8 +308,8 @@ class StudentPPO(PPO):
             self.init_from_teacher(loaded_dict)
             return False
         iteration = super().load(loaded_dict, load_cfg, strict)
-        if "teacher_state_dict" in loaded_dict:
-            self.teacher.load_state_dict(loaded_dict["teacher_state_dict"])
+        if "teacher_state_dict" in loaded_dict:  # (saves before 2026-12-21 hold its estimators too)
+            self.teacher.load_teacher(loaded_dict["teacher_state_dict"])
         return iteration
 
 

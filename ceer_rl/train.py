@@ -76,7 +76,7 @@ def train(cfg: DictConfig) -> Path:
         start = resume(runner, state)
         print(f"[ceer-train] resumed from {ckpt} ({start} iterations done)", flush=True)
     elif init is not None:
-        initialize(runner, _widened(cfg, init, init_path, env))
+        initialize(runner, widened_to_env(cfg, init, init_path, env))
         print(f"[ceer-train] initialised from {cfg.init_from}", flush=True)
     if start >= total:
         print(f"[ceer-train] {run_dir} already has {start} of {total} iterations; nothing to do")
@@ -91,7 +91,10 @@ def train(cfg: DictConfig) -> Path:
             phase_train_cfg = runner_cfg(phase_cfg)
             if algorithm_name(phase_train_cfg) != algorithm_name(runner.cfg):
                 # e.g. Distillation, then PPO: the policy goes on, the critic starts from init_from's
-                critic = load_checkpoint(_init_path(cfg.init_from)) if cfg.get("init_from") else None
+                critic = None
+                if cfg.get("init_from"):
+                    path = _init_path(cfg.init_from)
+                    critic = widened_to_env(cfg, load_checkpoint(path), path, runner.env.env)
                 runner = switch_algorithm(runner, phase_train_cfg, run_dir, int(cfg.learner_threads), critic)
                 print(f"[ceer-train] iteration {it}: {algorithm_name(phase_train_cfg)} from here on", flush=True)
             phase_task = task_of(phase_cfg)
@@ -126,7 +129,7 @@ def _init_path(init_from: str) -> Path:
     return path
 
 
-def _widened(cfg: DictConfig, state: dict, path: Path, env) -> dict:
+def widened_to_env(cfg: DictConfig, state: dict, path: Path, env) -> dict:
     """``state`` (from ``path``) widened to ``env``'s observations when its run observed fewer terms
     of the same task (``rsl_adapter.widen_inputs``; the config.yaml beside it gives its layout)."""
     config = path.parent / "config.yaml"

@@ -97,7 +97,7 @@ def _train(run_dir, iterations):
     return subprocess.run(cmd, capture_output=True, text=True, timeout=600)
 
 
-def test_no_fq_distils_then_fine_tunes_and_the_evaluator_loads_its_student(tmp_path):
+def test_no_fq_distils_then_fine_tunes_and_the_evaluator_loads_its_student(tmp_path, shipped_teacher_check):
     """rsl-rl's Distillation for two iterations, resumed in it, then PPO from the distilled student
     (the teacher's critic and action noise); each save's policy is what the evaluator runs."""
     import torch
@@ -110,8 +110,7 @@ def test_no_fq_distils_then_fine_tunes_and_the_evaluator_loads_its_student(tmp_p
     teacher = load_checkpoint(ROOT / "checkpoints" / "teacher" / "model.pt")
     distilled = load_checkpoint(run / "model_0.pt")
     assert "student_state_dict" in distilled and "actor_state_dict" not in distilled
-    for k, v in teacher["actor_state_dict"].items():  # the teacher it distils is the shipped one
-        torch.testing.assert_close(distilled["teacher_state_dict"][k], v)
+    shipped_teacher_check(distilled["teacher_state_dict"])  # the teacher it distils is the shipped one
     second = _train(run, 4)
     assert second.returncode == 0, second.stderr[-3000:]
     assert "(1 iterations done)" in second.stdout and "iteration 2: PPO from here on" in second.stdout

@@ -13,7 +13,7 @@ import pytest
 
 from ceer_envs.command import COLUMNS, commands_from_clip, write_command_csv
 from ceer_envs.motion.sources import library_dir
-from ceer_rl.deploy.contract import StudentContract
+from ceer_rl.deploy.contract import StudentContract, read_metadata
 from ceer_rl.deploy.robot import NO_NOISE, G1Plant, ProprioObserver, SensorNoise
 from ceer_rl.deploy.sim2sim import main as deploy_main
 
@@ -207,13 +207,14 @@ def still_onnx(student_onnx, tmp_path_factory):
     import onnx
     from onnx import TensorProto, helper
 
+    width = read_metadata(student_onnx)["inputs"]["proprio"][1]
     graph = helper.make_graph(
         [helper.make_node("MatMul", ["proprio", "wp"], ["a"]), helper.make_node("MatMul", ["command_ee", "wc"], ["b"]),
          helper.make_node("Add", ["a", "b"], ["actions"])], "still",
-        [helper.make_tensor_value_info("proprio", TensorProto.FLOAT, [1, 151]),
+        [helper.make_tensor_value_info("proprio", TensorProto.FLOAT, [1, width]),
          helper.make_tensor_value_info("command_ee", TensorProto.FLOAT, [1, 16])],
         [helper.make_tensor_value_info("actions", TensorProto.FLOAT, [1, 29])],
-        [helper.make_tensor("wp", TensorProto.FLOAT, [151, 29], np.zeros(151 * 29)),
+        [helper.make_tensor("wp", TensorProto.FLOAT, [width, 29], np.zeros(width * 29)),
          helper.make_tensor("wc", TensorProto.FLOAT, [16, 29], np.zeros(16 * 29))])
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
     model.ir_version = onnx.load(str(student_onnx)).ir_version
