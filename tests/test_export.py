@@ -21,11 +21,11 @@ def test_onnx_matches_torch_and_carries_the_deployment_contract(student_dir):
     assert set(meta) == set(METADATA_KEYS)
     assert len(meta["joint_names"]) == 29 and meta["joint_names"][0] == "left_hip_pitch_joint"
     assert meta["policy_hz"] == 50 and meta["physics_hz"] == 200 and meta["command_root_horizon_s"] == 1.0
-    assert meta["inputs"] == {"proprio": [1, 151], "command_ee": [1, 16]}
+    assert meta["inputs"] == {"proprio": [1, 151 + 3 * 25], "command_ee": [1, 16]}
     assert [t["term"] for t in meta["observation_layout"]["proprio"]] == [
-        "projected_gravity", "root_ang_vel_b", "joint_pos_rel", "last_action"]
+        "projected_gravity", "root_ang_vel_b", "joint_pos_rel", "last_action", "imu_accel_b"]
     session = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
-    actions = session.run(["actions"], {"proprio": np.zeros((1, 151), np.float32),
+    actions = session.run(["actions"], {"proprio": np.zeros((1, 151 + 3 * 25), np.float32),
                                         "command_ee": np.zeros((1, 16), np.float32)})[0]
     assert actions.shape == (1, 29) and np.isfinite(actions).all()
 
