@@ -108,7 +108,7 @@ task:
   observations:
     joint_pos_history: 3
     action_history: 2
-    imu_history: 0
+    imu_history: 25
     noise: true
     ref_root: false
   episode_length_s: 10.0
@@ -140,6 +140,7 @@ algo:
     estimator_hidden_dims:
     - 512
     - 256
+    unsensed_terms: []
   critic:
     class_name: MLPModel
     hidden_dims:
@@ -163,6 +164,7 @@ algo:
     desired_kl: 0.01
     imitation: false
     imitation_coef: 1.0
+    ppo_imitation_coef: 0.0
     estimator_coef: 1.0
 env:
   num_envs: 256
