@@ -60,8 +60,6 @@ def train(cfg: DictConfig) -> Path:
             raise FileNotFoundError(f"resume_from={cfg.resume_from}: no such checkpoint")
     state = load_checkpoint(ckpt) if ckpt is not None else None
     start = checkpoint_iteration(state) + 1 if state is not None else 0
-    init_path = _init_path(cfg.init_from) if state is None and cfg.get("init_from") else None
-    init = load_checkpoint(init_path) if init_path is not None else None
     total = int(cfg.max_iterations)
 
     phase = sched.phase_at(phases, start)
@@ -75,8 +73,8 @@ def train(cfg: DictConfig) -> Path:
     if state is not None:
         start = resume(runner, state)
         print(f"[ceer-train] resumed from {ckpt} ({start} iterations done)", flush=True)
-    elif init is not None:
-        initialize(runner, widened_to_env(cfg, init, init_path, env))
+    elif (init := _init_state(cfg, env)) is not None:
+        initialize(runner, init)
         print(f"[ceer-train] initialised from {cfg.init_from}", flush=True)
     if start >= total:
         print(f"[ceer-train] {run_dir} already has {start} of {total} iterations; nothing to do")
@@ -91,10 +89,7 @@ def train(cfg: DictConfig) -> Path:
             phase_train_cfg = runner_cfg(phase_cfg)
             if algorithm_name(phase_train_cfg) != algorithm_name(runner.cfg):
                 # e.g. Distillation, then PPO: the policy goes on, the critic starts from init_from's
-                critic = None
-                if cfg.get("init_from"):
-                    path = _init_path(cfg.init_from)
-                    critic = widened_to_env(cfg, load_checkpoint(path), path, runner.env.env)
+                critic = _init_state(cfg, runner.env.env)
                 runner = switch_algorithm(runner, phase_train_cfg, run_dir, int(cfg.learner_threads), critic)
                 print(f"[ceer-train] iteration {it}: {algorithm_name(phase_train_cfg)} from here on", flush=True)
             phase_task = task_of(phase_cfg)
@@ -113,6 +108,15 @@ def train(cfg: DictConfig) -> Path:
         runner.close_logs()
     print(f"[ceer-train] done: {run_dir} (env unstable worlds reset: {runner.env.env.unstable_count})")
     return run_dir
+
+
+def _init_state(cfg: DictConfig, env) -> dict | None:
+    """``init_from``'s checkpoint widened to ``env``'s observations, or None when the run has no
+    ``init_from``: what a fresh run starts from and, at a Distillation-to-PPO switch, the critic."""
+    if not cfg.get("init_from"):
+        return None
+    path = _init_path(cfg.init_from)
+    return widened_to_env(cfg, load_checkpoint(path), path, env)
 
 
 def _init_path(init_from: str) -> Path:

@@ -109,10 +109,7 @@ class CeerVectorEnv(VectorEnv):
         if seed is not None:
             self.rng = np.random.default_rng(seed)
             self.action_space.seed(seed)
-        ids = np.arange(self.num_envs)
-        self._reset_worlds(ids)
-        self._compute_obs(ids)
-        return self._obs_copy(), {}
+        return self._reset_all(None)
 
     def reset_to(self, qpos: np.ndarray, qvel: np.ndarray):
         """Reset every world into a given state in place of the task's reset: ``qpos`` (num_envs, nq)
@@ -124,8 +121,11 @@ class CeerVectorEnv(VectorEnv):
         if qpos.shape != (n, self.model.nq) or qvel.shape != (n, self.model.nv):
             raise ValueError(f"reset_to: qpos {qpos.shape} and qvel {qvel.shape}, expected ({n}, {self.model.nq}) "
                              f"and ({n}, {self.model.nv})")
-        ids = np.arange(n)
-        self._reset_worlds(ids, (qpos, qvel))
+        return self._reset_all((qpos, qvel))
+
+    def _reset_all(self, state: tuple[np.ndarray, np.ndarray] | None):
+        ids = np.arange(self.num_envs)
+        self._reset_worlds(ids, state)
         self._compute_obs(ids)
         return self._obs_copy(), {}
 

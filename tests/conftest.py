@@ -54,11 +54,6 @@ def student_onnx(student_dir):
     return out
 
 
-PROPRIO_END = 58 + 151
-"""Where a term added to ``proprio`` (the accelerometer) sits in the teacher's actor input: after
-``ref_joints`` (58) and the teacher's own ``proprio`` (151)."""
-
-
 @pytest.fixture(scope="session")
 def shipped_teacher_check():
     """``check(saved_actor_state)``: the state is the shipped teacher's actor, widened where the
@@ -66,15 +61,21 @@ def shipped_teacher_check():
     the first layer's weights for the added inputs zero and their normaliser mean 0 and std 1."""
     import torch
 
+    from ceer_rl.config import load_run_config, make_env
     from ceer_rl.rsl_adapter import load_checkpoint
+    from ceer_rl.student import teacher_spans
 
-    teacher = load_checkpoint(ROOT / "checkpoints" / "teacher" / "model.pt")["actor_state_dict"]
+    shipped = ROOT / "checkpoints" / "teacher"
+    teacher = load_checkpoint(shipped / "model.pt")["actor_state_dict"]
+    groups = make_env(load_run_config(shipped / "config.yaml"), num_envs=1, seed=0).obs_groups
+    # a term added to proprio (the accelerometer) sits right after the teacher's own proprio
+    at = teacher_spans({g: grp.dim for g, grp in groups.items()})["proprio"].stop
     added = {"mlp.0.weight": 0.0, "obs_normalizer._mean": 0.0, "obs_normalizer._var": 1.0,
              "obs_normalizer._std": 1.0}
 
     def check(saved: dict) -> None:
         assert set(saved) >= set(teacher)
-        at, width = PROPRIO_END, saved["mlp.0.weight"].shape[-1] - teacher["mlp.0.weight"].shape[-1]
+        width = saved["mlp.0.weight"].shape[-1] - teacher["mlp.0.weight"].shape[-1]
         for k, v in teacher.items():
             got = saved[k]
             if k in added:
