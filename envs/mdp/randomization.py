@@ -1,7 +1,9 @@
 """Domain randomisation, drawn per world at every reset.
 
 Per-world model fields are expanded in the batch (``mujoco.batch.Batch.expand``):
-geom friction, body masses, the torso's centre of mass, actuator PD gains. Beside the
+geom friction, body masses, the torso's centre of mass, actuator PD gains and, where
+``contact_timeconst_s`` is given, the contacts' softness (every geom's solref time constant,
+one draw per world: how far a foot sinks and how fast a landing's impulse builds). Beside the
 model: a constant joint offset per world added to the position targets (encoder
 offset: the default pose the robot holds is off by a little) and an action delay of
 0 or 1 policy steps.
@@ -32,6 +34,14 @@ class RandomizationCfg:
     joint_offset_rad: float = 0.01
     action_delay_prob: float = 0.5
     """Probability that a world applies its action one policy step late."""
+    contact_timeconst_s: tuple[float, float] | None = None
+    """Range of every geom's solref time constant (s; the model's is 0.02), drawn once per world;
+    None keeps the model's. MuJoCo reads a time constant under two physics steps as two steps."""
+
+    def __post_init__(self) -> None:
+        t = self.contact_timeconst_s
+        if t is not None and not (len(t) == 2 and 0.0 < t[0] <= t[1]):
+            raise ValueError(f"randomization.contact_timeconst_s: {t}; expected (low, high) with 0 < low <= high")
 
 
 class DomainRandomization(Component):
@@ -45,6 +55,7 @@ class DomainRandomization(Component):
         self.biasprm = b.expand("actuator_biasprm")
         self.nominal = {"friction": m.geom_friction.copy(), "mass": m.body_mass.copy(), "ipos": m.body_ipos.copy(),
                         "gainprm": m.actuator_gainprm.copy(), "biasprm": m.actuator_biasprm.copy()}
+        self.solref = b.expand("geom_solref") if self.cfg.contact_timeconst_s is not None else None
         self.torso = m.body(self.cfg.torso_body).id
         n = env.num_envs
         self.joint_offset = np.zeros((n, env.num_actions))
@@ -65,6 +76,8 @@ class DomainRandomization(Component):
         self.biasprm[ids] = nom["biasprm"]
         self.biasprm[ids, :, 1] = nom["biasprm"][:, 1] * scale
         self.biasprm[ids, :, 2] = nom["biasprm"][:, 2] * scale
+        if self.solref is not None:
+            self.solref[ids, :, 0] = rng.uniform(*c.contact_timeconst_s, (n, 1))
         env.sim.batch.set_const(ids)
         self.joint_offset[ids] = rng.uniform(-c.joint_offset_rad, c.joint_offset_rad, (n, env.num_actions))
         self.delayed[ids] = rng.random(n) < c.action_delay_prob
