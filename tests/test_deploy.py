@@ -98,6 +98,31 @@ def test_the_plant_runs_its_physics_at_the_deploy_rate_with_torque_motors():
         G1Plant(contract, physics_hz=1010)
 
 
+def test_the_plant_takes_another_contact_softness_and_a_landing_on_a_softer_one_sinks_further():
+    """Dropped 3 cm onto its feet, holding the default pose for 0.5 s: every geom's time constant is
+    the one asked for; on 0.04 s contacts the pelvis sinks lower and the accelerometer's peak (the
+    landing's impulse, spread over more time) is smaller than on 0.01 s ones (measured: 0.7267
+    against 0.7340 m, 22 against 31 m/s^2); a time constant <= 0 is refused."""
+    _, contract = _env_and_contract()
+    lowest, peak = {}, {}
+    for tc in (0.01, 0.04):
+        plant = G1Plant(contract, contact_timeconst_s=tc)
+        np.testing.assert_array_equal(plant.model.geom_solref[:, 0], tc)
+        qpos = plant.stand_qpos.copy()
+        qpos[2] += 0.03
+        plant.set_state(qpos, np.zeros(plant.model.nv))
+        heights, accel = [], []
+        for _ in range(25):
+            plant.step(contract.default_joint_pos_rad)
+            heights.append(plant.data.qpos[2])
+            accel.append(plant.sense(NO_NOISE).accel_m_s2[2])
+        lowest[tc], peak[tc] = min(heights), max(accel)
+    assert lowest[0.04] < lowest[0.01] - 0.003, lowest
+    assert peak[0.04] < peak[0.01] - 5.0, peak
+    with pytest.raises(ValueError, match="contact time constant 0.0 s"):
+        G1Plant(contract, contact_timeconst_s=0.0)
+
+
 def test_the_deploy_module_imports_neither_torch_nor_the_vector_env():
     code = ("import sys, ceer_rl.deploy.sim2sim; bad = [m for m in ('torch', 'ceer_envs.vector_env') "
             "if m in sys.modules]; print(bad); sys.exit(1 if bad else 0)")
@@ -115,13 +140,14 @@ def test_sim2sim_plays_a_clip_and_a_command_file_and_writes_evals_results(studen
     media = ["--plots", str(tmp_path / "plots")] + (["--video", str(tmp_path / "video"), "--video-episodes", "1"]
                                                      if render else [])
     for args in (["--motions", str(WALK), "--pushes", "default", *media],
-                 ["--commands", str(csv), "--pushes", "kicks"]):
+                 ["--commands", str(csv), "--pushes", "kicks", "--contact-timeconst-s", "0.03"]):
         out = tmp_path / args[0].strip("-")
         assert deploy_main(["sim2sim", "--onnx", str(student_onnx), *args, "--episodes", "2", "--seed", "1",
                             "--out", str(out)]) == 0
         result = json.loads((out / "results.json").read_text())
         assert "| **all** | 2 |" in capsys.readouterr().out
         assert result["episodes"] == 2 and result["deploy"]["physics_hz"] == 1000
+        assert result["deploy"]["contact_timeconst_s"] == (0.03 if "--contact-timeconst-s" in args else None)
         keys_of_eval = set(summarize(_one_trace())) | {"per_clip", "policy", "pushes", "seed", "wall_s", "motions"}
         assert keys_of_eval <= set(result)
         if args[0] == "--motions":  # a plot of each episode, a video of the first

@@ -4,7 +4,9 @@ PD law itself, and the sensors the policy's observation is built from.
 * :func:`build_plant_model`: the robot's MJCF (``ceer_robots.g1``) at ``physics_hz``, its
   position servos replaced by torque motors (ctrl = torque, N m, within the effort limits), with
   the sensors a G1 has: the pelvis IMU's orientation (``framequat``), gyro and accelerometer, and each
-  joint's encoder (position and velocity).
+  joint's encoder (position and velocity); optionally other contacts (``contact_timeconst_s``: every
+  geom's solref time constant, the model's 0.02 s), to check a policy against a contact model it
+  was not trained on.
 * :class:`G1Plant`: one simulated robot. :meth:`G1Plant.step` runs one policy period: at every
   physics step the motor driver reads its encoders and applies
   ``tau = clip(kp (q* - q) - kd qdot, +-effort)``, as the G1's drivers do.
@@ -53,8 +55,12 @@ NO_NOISE = SensorNoise(0.0, 0.0, 0.0, 0.0)
 DEFAULT_NOISE = SensorNoise()
 
 
-def build_plant_model(contract: StudentContract, physics_hz: int = PHYSICS_HZ) -> mujoco.MjModel:
-    """The G1 with torque motors and sensors at ``physics_hz`` (see the module docstring)."""
+def build_plant_model(contract: StudentContract, physics_hz: int = PHYSICS_HZ,
+                      contact_timeconst_s: float | None = None) -> mujoco.MjModel:
+    """The G1 with torque motors and sensors at ``physics_hz`` (see the module docstring), its
+    contacts' time constant ``contact_timeconst_s`` (None: the model's)."""
+    if contact_timeconst_s is not None and not contact_timeconst_s > 0.0:
+        raise ValueError(f"contact time constant {contact_timeconst_s} s: expected a positive number of seconds")
     spec = build_g1_spec(G1Options(timestep_s=1.0 / physics_hz))
     actuated = {a.target: a for a in spec.actuators}
     missing = [j for j in contract.joint_names if j not in actuated]
@@ -77,7 +83,10 @@ def build_plant_model(contract: StudentContract, physics_hz: int = PHYSICS_HZ) -
                         objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=j)
         spec.add_sensor(name=ENCODER_VEL + j, type=mujoco.mjtSensor.mjSENS_JOINTVEL,
                         objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=j)
-    return compile_g1(spec=spec)
+    model = compile_g1(spec=spec)
+    if contact_timeconst_s is not None:
+        model.geom_solref[:, 0] = contact_timeconst_s
+    return model
 
 
 @dataclass(frozen=True)
@@ -99,12 +108,12 @@ class G1Plant:
     """One simulated G1 under torque control (see the module docstring)."""
 
     def __init__(self, contract: StudentContract, physics_hz: int = PHYSICS_HZ,
-                 model: mujoco.MjModel | None = None) -> None:
+                 model: mujoco.MjModel | None = None, contact_timeconst_s: float | None = None) -> None:
         if physics_hz % contract.policy_hz:
             raise ValueError(f"physics at {physics_hz} Hz is not a whole multiple of the policy's "
                              f"{contract.policy_hz} Hz (metadata 'policy_hz')")
         self.contract = contract
-        self.model = model or build_plant_model(contract, physics_hz)
+        self.model = model or build_plant_model(contract, physics_hz, contact_timeconst_s)
         self.data = mujoco.MjData(self.model)
         self.substeps = physics_hz // contract.policy_hz
         m = self.model

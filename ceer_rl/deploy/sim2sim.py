@@ -3,7 +3,8 @@ code, as it would run on the robot.
 
   ceer-deploy sim2sim --onnx FILE (--motions CLIP_OR_DIR... | --commands FILE.csv...)
                       [--pushes off|default|springs|kicks] [--episodes N] [--seed S] [--out DIR]
-                      [--sensor-noise default|off] [--physics-hz 1000] [--video DIR] [--plots DIR]
+                      [--sensor-noise default|off] [--physics-hz 1000] [--contact-timeconst-s S]
+                      [--video DIR] [--plots DIR]
 
 Everything about the policy comes from the ONNX file's metadata (``ceer_rl.deploy.contract``);
 no project config is read. Physics runs at ``--physics-hz`` (1 kHz) on the robot's MJCF with
@@ -11,7 +12,9 @@ torque motors; the loop's motor drivers compute the PD torques from the encoders
 physics step, within the effort limits (``ceer_rl.deploy.robot``). onnxruntime runs the policy at
 the contract's rate (50 Hz) on one thread. Its observation comes from sensors only, the pelvis
 IMU's orientation and gyro and the joint encoders, with noise (``--sensor-noise``), and the loop
-keeps its own observation and action history.
+keeps its own observation and action history. ``--contact-timeconst-s`` gives every contact another
+softness (the geoms' solref time constant; the model's is 0.02 s; MuJoCo reads one under two
+physics steps as two), a contact model the policy was not trained on.
 
 The episodes, disturbances and measures are ``ceer-eval tracking``'s: each clip (or command file)
 is played from its start to its end or a fall, in turn; ``--pushes`` gives the evaluation's spring
@@ -103,10 +106,11 @@ class Disturbances:
 class Sim2Sim:
     """The deployment loop of one exported student on one simulated robot."""
 
-    def __init__(self, onnx: Path, physics_hz: int = PHYSICS_HZ, noise: SensorNoise = DEFAULT_NOISE) -> None:
+    def __init__(self, onnx: Path, physics_hz: int = PHYSICS_HZ, noise: SensorNoise = DEFAULT_NOISE,
+                 contact_timeconst_s: float | None = None) -> None:
         self.contract = StudentContract.read(onnx)
         self.policy = OnnxStudent(onnx)
-        self.plant = G1Plant(self.contract, physics_hz)
+        self.plant = G1Plant(self.contract, physics_hz, contact_timeconst_s=contact_timeconst_s)
         self.observer = ProprioObserver(self.contract)
         self.noise = noise
         m = self.plant.model
@@ -207,7 +211,8 @@ class Sim2Sim:
 
 def sim2sim(onnx: Path, motions: list[Path] | None = None, commands: list[Path] | None = None,
             pushes: str = "default", episodes: int = 20, seed: int = 0, physics_hz: int = PHYSICS_HZ,
-            sensor_noise: bool = True, media: MediaRequest | None = None) -> dict:
+            sensor_noise: bool = True, media: MediaRequest | None = None,
+            contact_timeconst_s: float | None = None) -> dict:
     """Run the episodes (see the module docstring); ``ceer-eval tracking``'s result, with ``deploy``."""
     if (motions is None) == (commands is None):
         raise ValueError("sim2sim: give either motions or commands")
@@ -218,7 +223,7 @@ def sim2sim(onnx: Path, motions: list[Path] | None = None, commands: list[Path] 
         raise ValueError(f"--episodes {episodes}: expected at least 1")
     disturbances = Disturbances.of(pushes)
     noise = DEFAULT_NOISE if sensor_noise else NO_NOISE
-    loop = Sim2Sim(Path(onnx), physics_hz, noise)
+    loop = Sim2Sim(Path(onnx), physics_hz, noise, contact_timeconst_s)
     c = loop.contract
     if commands is not None:
         sources = [FileCommands(p, c.policy_hz, loop.plant.stand_qpos) for p in commands]
@@ -245,6 +250,7 @@ def sim2sim(onnx: Path, motions: list[Path] | None = None, commands: list[Path] 
     result.update({"policy": str(onnx), "pushes": pushes, "seed": seed, "wall_s": round(wall, 1),
                    "motions": [str(m) for m in motions or []], "commands": [str(p) for p in commands or []],
                    "deploy": {"physics_hz": physics_hz, "policy_hz": c.policy_hz, "sensor_noise": asdict(noise),
+                              "contact_timeconst_s": contact_timeconst_s,  # None: the model's
                               "pd": "torque motors, tau = clip(kp (q* - q) - kd qdot, effort limit) at every "
                                     "physics step"}})
     if made is not None:
@@ -267,6 +273,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=Path("eval_out/sim2sim"))
     p.add_argument("--sensor-noise", choices=("default", "off"), default="default")
     p.add_argument("--physics-hz", type=int, default=PHYSICS_HZ)
+    p.add_argument("--contact-timeconst-s", type=float, default=None, metavar="S",
+                   help="every contact's solref time constant (default: the model's, 0.02 s)")
     p.add_argument("--video", type=Path, default=None, metavar="DIR", help="MP4s of the episodes (as ceer-eval's)")
     p.add_argument("--video-episodes", type=int, default=None, metavar="N", help="with --video: the first N only")
     p.add_argument("--plots", type=Path, default=None, metavar="DIR", help="a PNG of every episode")
@@ -274,7 +282,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         media = MediaRequest(args.video, args.plots, args.video_episodes) if args.video or args.plots else None
         result = sim2sim(args.onnx, args.motions, args.commands, args.pushes, args.episodes, args.seed,
-                         args.physics_hz, args.sensor_noise == "default", media)
+                         args.physics_hz, args.sensor_noise == "default", media, args.contact_timeconst_s)
     except (FileNotFoundError, ValueError, KeyError) as exc:
         print(f"ceer-deploy: error: {exc}", file=sys.stderr)
         return 1
