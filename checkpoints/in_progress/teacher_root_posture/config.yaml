@@ -106,6 +106,7 @@ task:
     - 1.1
     joint_offset_rad: 0.01
     action_delay_prob: 0.5
+    contact_timeconst_s: null
   observations:
     joint_pos_history: 3
     action_history: 2
