@@ -19,6 +19,9 @@ so that it is that far ahead and no farther; for ``kick_release_s`` after a pelv
 leash is zero (the target is re-placed at the robot's pelvis at every step). ``root_target_pos_w``
 (N, 3; z: the reference height) and ``root_target_yaw`` (N,) hold it; :meth:`future_root_target`
 looks ahead.
+
+``playback_rate`` below 1 plays every clip slowed down: ``times_s`` (clip time) advances by that
+fraction of each step and the reference's velocities are scaled by it (:func:`slowed_frame`).
 """
 
 from __future__ import annotations
@@ -97,12 +100,13 @@ class MotionReference(Component):
                  mirrored: bool = False, failure_terms: tuple[str, ...] | None = None,
                  uniform_ratio: float = DEFAULT_UNIFORM_RATIO, extra_motions: list[str] | None = None,
                  group_shares: dict[str, float] | None = None, leash_m: float = 1.0,
-                 leash_rad: float = 0.8, kick_release_s: float = 0.0) -> None:
+                 leash_rad: float = 0.8, kick_release_s: float = 0.0, playback_rate: float = 1.0) -> None:
         """``failure_terms``: the termination terms that count as an episode's failure for the
         adaptive bins (None: any failure termination); ``uniform_ratio``: the share of episodes
         started in a uniformly drawn bin; ``group_shares``: fixed shares of them for some clip
         folders; ``leash_m``, ``leash_rad``: the longest lag of the robot's pelvis behind the root
-        target (m, rad); ``kick_release_s``: how long after a pelvis kick the lag is zeroed (s)."""
+        target (m, rad); ``kick_release_s``: how long after a pelvis kick the lag is zeroed (s);
+        ``playback_rate``: clip time per unit of simulated time (1: as recorded)."""
         if not (leash_m > 0 and leash_rad > 0):
             raise ValueError(f"task.motion.root_leash_m, root_leash_rad: {leash_m}, {leash_rad}; expected "
                              "positive lengths (m, rad)")
@@ -110,6 +114,9 @@ class MotionReference(Component):
             raise ValueError(f"task.motion.root_kick_release_s: {kick_release_s}; expected a duration >= 0 (s)")
         self.leash_m, self.leash_rad = float(leash_m), float(leash_rad)
         self.kick_release_s = float(kick_release_s)
+        if not 0 < playback_rate <= 2:
+            raise ValueError(f"task.motion.playback_rate: {playback_rate}; expected a speed factor in (0, 2]")
+        self.playback_rate = float(playback_rate)
         self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored, uniform_ratio,
                                     extra_motions, group_shares)
         self.failure_terms = failure_terms
@@ -178,7 +185,7 @@ class MotionReference(Component):
 
     def reference_state(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Robot qpos (n, 36) and qvel (n, 35) of the raw reference of worlds ``ids``."""
-        fr = self.library.frame(self.clip_ids[ids], self.times_s[ids])
+        fr = self._frame(ids)
         qpos = np.concatenate((fr.body_pos_w[:, 0], fr.body_quat_w[:, 0], fr.joint_pos), axis=1)
         ang_b = math_np.quat_rotate_inverse(fr.body_quat_w[:, 0], fr.body_ang_vel_w[:, 0])
         qvel = np.concatenate((fr.body_lin_vel_w[:, 0], ang_b, fr.joint_vel), axis=1)
@@ -188,7 +195,7 @@ class MotionReference(Component):
         self._refresh(env, ids)  # the other worlds were refreshed by post_physics
 
     def post_physics(self, env: CeerVectorEnv) -> None:
-        self.times_s += env.step_dt
+        self.times_s += self.playback_rate * env.step_dt
         self.since_kick_s += env.step_dt
         kicked = env.events_fired.get(PUSH_EVENT)
         if kicked is not None:
@@ -199,9 +206,9 @@ class MotionReference(Component):
         return self.library.ended(self.clip_ids, self.times_s)
 
     def future_root_target(self, horizon_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """The root target ``horizon_s`` ahead (clamped at each clip's end) in the world, as the
-        clip is placed now: position (N, 3; z the reference's) and yaw (N,)."""
-        pos, quat = self.library.root_at(self.clip_ids, self.times_s + horizon_s)
+        """The root target ``horizon_s`` of simulated time ahead (clamped at each clip's end) in the
+        world, as the clip is placed now: position (N, 3; z the reference's) and yaw (N,)."""
+        pos, quat = self.library.root_at(self.clip_ids, self.times_s + self.playback_rate * horizon_s)
         return place_planar(self.placement, pos, math_np.yaw_from_quat(quat))
 
     def log(self, env: CeerVectorEnv) -> dict[str, float]:
@@ -214,7 +221,7 @@ class MotionReference(Component):
     def _refresh(self, env: CeerVectorEnv, ids: np.ndarray | None = None) -> None:
         """Reference frame and anchored targets of every world, or of worlds ``ids`` only."""
         if ids is None:
-            self.frame = self.library.frame(self.clip_ids, self.times_s)
+            self.frame = self._frame()
             targets = anchored_targets(env.sim.qpos, self.frame)
             (self.body_pos_target_w, self.body_quat_target_w,
              self.body_lin_vel_target_w, self.body_ang_vel_target_w) = targets
@@ -225,7 +232,7 @@ class MotionReference(Component):
             self.root_target_pos_w, self.root_target_yaw = place_planar(
                 self.placement, self.frame.body_pos_w[:, 0], math_np.yaw_from_quat(self.frame.body_quat_w[:, 0]))
             return
-        fr = self.library.frame(self.clip_ids[ids], self.times_s[ids])
+        fr = self._frame(ids)
         for f in dataclasses.fields(fr):
             getattr(self.frame, f.name)[ids] = getattr(fr, f.name)
         for full, part in zip((self.body_pos_target_w, self.body_quat_target_w, self.body_lin_vel_target_w,
@@ -234,10 +241,25 @@ class MotionReference(Component):
         pos, yaw = place_planar(self.placement[ids], fr.body_pos_w[:, 0], math_np.yaw_from_quat(fr.body_quat_w[:, 0]))
         self.root_target_pos_w[ids], self.root_target_yaw[ids] = pos, yaw
 
+    def _frame(self, ids: np.ndarray | None = None) -> MotionFrame:
+        """The reference of every world, or of worlds ``ids``, at its clip time, slowed by the rate."""
+        if ids is None:
+            return slowed_frame(self.library.frame(self.clip_ids, self.times_s), self.playback_rate)
+        return slowed_frame(self.library.frame(self.clip_ids[ids], self.times_s[ids]), self.playback_rate)
+
     def _leashes(self) -> tuple[np.ndarray, np.ndarray]:
         """Each world's leash now (m, rad; (N,) each): zero within ``kick_release_s`` of a kick."""
         released = self.since_kick_s < self.kick_release_s
         return np.where(released, 0.0, self.leash_m), np.where(released, 0.0, self.leash_rad)
+
+
+def slowed_frame(fr: MotionFrame, rate: float) -> MotionFrame:
+    """``fr`` as the clip played at ``rate`` times its speed: the same poses, every velocity
+    (joints', bodies' linear and angular) times ``rate``. Rate 1 returns ``fr`` itself."""
+    if rate == 1.0:
+        return fr
+    return dataclasses.replace(fr, joint_vel=fr.joint_vel * rate, body_lin_vel_w=fr.body_lin_vel_w * rate,
+                               body_ang_vel_w=fr.body_ang_vel_w * rate)
 
 
 def anchored_targets(robot_qpos: np.ndarray, fr: MotionFrame) -> tuple[np.ndarray, ...]:
@@ -299,4 +321,4 @@ def make_motion_reference(cfg: MotionCfg):
         failure_terms=None if cfg.bin_failures is None else tuple(cfg.bin_failures),
         uniform_ratio=cfg.bin_uniform_ratio, extra_motions=cfg.extra_motions,
         group_shares=dict(cfg.bin_group_shares) or None, leash_m=cfg.root_leash_m, leash_rad=cfg.root_leash_rad,
-        kick_release_s=cfg.root_kick_release_s)
+        kick_release_s=cfg.root_kick_release_s, playback_rate=cfg.playback_rate)

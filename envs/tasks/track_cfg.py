@@ -61,6 +61,11 @@ class MotionCfg:
     """For this long after a pelvis kick (s), the root target is re-placed at the robot's pelvis
     at every step: where the kick threw the robot is not asked back, only the clip's own travel
     from where it recovered. 0: never (the kick's displacement stays a lag to walk back)."""
+    playback_rate: float = 1.0
+    """The clips play at this fraction of their recorded speed: the reference advances by
+    ``playback_rate`` times the policy step and its velocities are scaled by it, so a slowed walk
+    is still a consistent one (the legs step as slowly as the root travels). Below 1: a training
+    curriculum for travel; evaluation always plays the clips as recorded."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.bin_uniform_ratio <= 1.0:
@@ -70,6 +75,8 @@ class MotionCfg:
                              "expected positive lengths (m, rad)")
         if not self.bin_s > 0:
             raise ValueError(f"task.motion.bin_s: {self.bin_s}; expected a positive length (s)")
+        if not 0 < self.playback_rate <= 2:
+            raise ValueError(f"task.motion.playback_rate: {self.playback_rate}; expected a speed factor in (0, 2]")
         if not self.root_kick_release_s >= 0:
             raise ValueError(f"task.motion.root_kick_release_s: {self.root_kick_release_s}; expected a duration "
                              ">= 0 (s)")

@@ -1,9 +1,10 @@
 """The tracking task's evaluation variant and the env's typed read-out.
 
-Evaluation plays chosen clips from their start, one episode each, with no randomisation and no
-observation noise; only a fall (``FALL_TERMS``, or an unstable simulation) ends an episode early,
-and the disturbances are one of ``PUSH_MODES``. Its push protocol is fixed (``EVAL_FORCE_MODE_PROBS``,
-``EVAL_PUSHES``), whatever a policy trained with, so numbers compare across checkpoints.
+Evaluation plays chosen clips from their start, as recorded (``playback_rate`` 1), one episode
+each, with no randomisation and no observation noise; only a fall (``FALL_TERMS``, or an unstable
+simulation) ends an episode early, and the disturbances are one of ``PUSH_MODES``. Its push
+protocol is fixed (``EVAL_FORCE_MODE_PROBS``, ``EVAL_PUSHES``), whatever a policy trained with, so
+numbers compare across checkpoints.
 
 :func:`readout` gives what an evaluator measures, per world, as named arrays; the other functions
 drive the evaluation (clip playlists, probe forces) and read the adaptive sampling bins. Code
@@ -53,7 +54,7 @@ def evaluation_task(cfg: TrackTaskCfg, motions: list[str | Path], pushes: str = 
     return dataclasses.replace(
         cfg,
         motion=dataclasses.replace(cfg.motion, motions=[str(m) for m in motions], extra_motions=[], split=None,
-                                   mirrored=False, bin_failures=None, bin_group_shares={}),
+                                   mirrored=False, bin_failures=None, bin_group_shares={}, playback_rate=1.0),
         forces=ForceCfg(enabled=pushes in ("default", "springs"), mode_probs=EVAL_FORCE_MODE_PROBS),
         pushes=dataclasses.replace(EVAL_PUSHES, speed_m_s=EVAL_PUSHES.speed_m_s if pushes in ("default", "kicks")
                                    else 0.0),

@@ -18,6 +18,7 @@ task:
     root_leash_m: 1.0
     root_leash_rad: 0.8
     root_kick_release_s: 0.0
+    playback_rate: 1.0
   forces:
     enabled: false
     mode_probs:
