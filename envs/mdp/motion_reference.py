@@ -15,10 +15,8 @@ pelvis should go is the *root target*: the reference pelvis's planar pose (x, y,
 in the world where the episode started (the robot starts on the reference), so it travels
 and turns as the clip does. It is held on a leash: when the robot lags more than
 ``leash_m`` (horizontally) or ``leash_rad`` (heading) behind it, the clip's placement moves
-so that it is that far ahead and no farther; for ``kick_release_s`` after a pelvis kick the
-leash is zero (the target is re-placed at the robot's pelvis at every step). ``root_target_pos_w``
-(N, 3; z: the reference height) and ``root_target_yaw`` (N,) hold it; :meth:`future_root_target`
-looks ahead.
+so that it is that far ahead and no farther. ``root_target_pos_w`` (N, 3; z: the reference
+height) and ``root_target_yaw`` (N,) hold it; :meth:`future_root_target` looks ahead.
 
 ``playback_rate`` below 1 plays every clip slowed down: ``times_s`` (clip time) advances by that
 fraction of each step and the reference's velocities are scaled by it (:func:`slowed_frame`).
@@ -34,7 +32,6 @@ import numpy as np
 
 from ceer_envs import math_np
 from ceer_envs.env_cfg import Component
-from ceer_envs.mdp.events import PUSH_EVENT
 from ceer_envs.motion.library import DEFAULT_UNIFORM_RATIO, MotionFrame, MotionLibrary
 from ceer_envs.motion.manifest import clip_paths, read_manifest
 from ceer_envs.motion.sources import library_dir
@@ -100,20 +97,16 @@ class MotionReference(Component):
                  mirrored: bool = False, failure_terms: tuple[str, ...] | None = None,
                  uniform_ratio: float = DEFAULT_UNIFORM_RATIO, extra_motions: list[str] | None = None,
                  group_shares: dict[str, float] | None = None, leash_m: float = 1.0,
-                 leash_rad: float = 0.8, kick_release_s: float = 0.0, playback_rate: float = 1.0) -> None:
+                 leash_rad: float = 0.8, playback_rate: float = 1.0) -> None:
         """``failure_terms``: the termination terms that count as an episode's failure for the
         adaptive bins (None: any failure termination); ``uniform_ratio``: the share of episodes
         started in a uniformly drawn bin; ``group_shares``: fixed shares of them for some clip
         folders; ``leash_m``, ``leash_rad``: the longest lag of the robot's pelvis behind the root
-        target (m, rad); ``kick_release_s``: how long after a pelvis kick the lag is zeroed (s);
-        ``playback_rate``: clip time per unit of simulated time (1: as recorded)."""
+        target (m, rad); ``playback_rate``: clip time per unit of simulated time (1: as recorded)."""
         if not (leash_m > 0 and leash_rad > 0):
             raise ValueError(f"task.motion.root_leash_m, root_leash_rad: {leash_m}, {leash_rad}; expected "
                              "positive lengths (m, rad)")
-        if not kick_release_s >= 0:
-            raise ValueError(f"task.motion.root_kick_release_s: {kick_release_s}; expected a duration >= 0 (s)")
         self.leash_m, self.leash_rad = float(leash_m), float(leash_rad)
-        self.kick_release_s = float(kick_release_s)
         if not 0 < playback_rate <= 2:
             raise ValueError(f"task.motion.playback_rate: {playback_rate}; expected a speed factor in (0, 2]")
         self.playback_rate = float(playback_rate)
@@ -136,8 +129,6 @@ class MotionReference(Component):
         self.placement = np.zeros((n, 3))
         """Each world's placement of its clip: (x, y, yaw) of the planar motion taking the clip's
         frame to the world's for the root target (zero at an episode's start)."""
-        self.since_kick_s = np.full(n, np.inf)
-        """Time since each world's last pelvis kick in this episode (s; inf: none yet)."""
         self._refresh(env)
 
     # -- checkpoint state: the adaptive bins
@@ -173,7 +164,6 @@ class MotionReference(Component):
         self.times_s[ids] = times
         self.start_times_s[ids] = times
         self.placement[ids] = 0.0
-        self.since_kick_s[ids] = np.inf
 
     def _failed(self, env: CeerVectorEnv, ids: np.ndarray) -> np.ndarray:
         if self.failure_terms is None:
@@ -196,10 +186,6 @@ class MotionReference(Component):
 
     def post_physics(self, env: CeerVectorEnv) -> None:
         self.times_s += self.playback_rate * env.step_dt
-        self.since_kick_s += env.step_dt
-        kicked = env.events_fired.get(PUSH_EVENT)
-        if kicked is not None:
-            self.since_kick_s[kicked] = 0.0
         self._refresh(env)
 
     def ended(self) -> np.ndarray:
@@ -228,7 +214,7 @@ class MotionReference(Component):
             self.placement = leashed_placement(self.placement, self.frame.body_pos_w[:, 0],
                                                math_np.yaw_from_quat(self.frame.body_quat_w[:, 0]),
                                                env.sim.qpos[:, 0:2], math_np.yaw_from_quat(env.sim.qpos[:, 3:7]),
-                                               *self._leashes())
+                                               self.leash_m, self.leash_rad)
             self.root_target_pos_w, self.root_target_yaw = place_planar(
                 self.placement, self.frame.body_pos_w[:, 0], math_np.yaw_from_quat(self.frame.body_quat_w[:, 0]))
             return
@@ -246,11 +232,6 @@ class MotionReference(Component):
         if ids is None:
             return slowed_frame(self.library.frame(self.clip_ids, self.times_s), self.playback_rate)
         return slowed_frame(self.library.frame(self.clip_ids[ids], self.times_s[ids]), self.playback_rate)
-
-    def _leashes(self) -> tuple[np.ndarray, np.ndarray]:
-        """Each world's leash now (m, rad; (N,) each): zero within ``kick_release_s`` of a kick."""
-        released = self.since_kick_s < self.kick_release_s
-        return np.where(released, 0.0, self.leash_m), np.where(released, 0.0, self.leash_rad)
 
 
 def slowed_frame(fr: MotionFrame, rate: float) -> MotionFrame:
@@ -321,4 +302,4 @@ def make_motion_reference(cfg: MotionCfg):
         failure_terms=None if cfg.bin_failures is None else tuple(cfg.bin_failures),
         uniform_ratio=cfg.bin_uniform_ratio, extra_motions=cfg.extra_motions,
         group_shares=dict(cfg.bin_group_shares) or None, leash_m=cfg.root_leash_m, leash_rad=cfg.root_leash_rad,
-        kick_release_s=cfg.root_kick_release_s, playback_rate=cfg.playback_rate)
+        playback_rate=cfg.playback_rate)

@@ -219,12 +219,6 @@ def anchor_pos_exp(env: CeerVectorEnv, sigma_m: float = 0.3) -> np.ndarray:
     return np.exp(-np.sum(anchor_pos_error_h(env) ** 2, axis=1) / sigma_m**2)
 
 
-def pelvis_height_exp(env: CeerVectorEnv, sigma_m: float = 0.05) -> np.ndarray:
-    """exp(-(reference pelvis height - pelvis height)^2 / sigma^2): stand as tall as the reference
-    (``anchor_pos``'s 0.3 m kernel barely notices a crouch of 5 cm)."""
-    return np.exp(-anchor_pos_error_h(env)[:, 2] ** 2 / sigma_m**2)
-
-
 def anchor_rot_exp(env: CeerVectorEnv, sigma_rad: float = 0.4) -> np.ndarray:
     return np.exp(-np.sum(anchor_rot_error(env) ** 2, axis=1) / sigma_rad**2)
 

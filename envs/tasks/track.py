@@ -66,7 +66,6 @@ def make_track_cfg(cfg: TrackTaskCfg | None = None) -> EnvCfg:
         "root_yaw": Term(trk.root_yaw_exp, weight=0.0, params={"sigma_rad": 0.5}),
         "anchor_pos": Term(trk.anchor_pos_exp, weight=0.5, params={"sigma_m": 0.3}),
         "anchor_rot": Term(trk.anchor_rot_exp, weight=0.5, params={"sigma_rad": 0.4}),
-        "pelvis_height": Term(trk.pelvis_height_exp, weight=0.0, params={"sigma_m": 0.05}),
         "joint_pos": Term(trk.joint_pos_exp, weight=0.5, params={"sigma_rad": 0.8}),
         "foot_contact": Term(trk.foot_contact_match, weight=0.2),
         "foot_slip": Term(trk.foot_slip_l2, weight=-0.2),

@@ -57,10 +57,6 @@ class MotionCfg:
     ahead of the robot's pelvis horizontally (m); beyond, the clip's placement is dragged along."""
     root_leash_rad: float = 0.8
     """The same for heading (rad)."""
-    root_kick_release_s: float = 0.0
-    """For this long after a pelvis kick (s), the root target is re-placed at the robot's pelvis
-    at every step: where the kick threw the robot is not asked back, only the clip's own travel
-    from where it recovered. 0: never (the kick's displacement stays a lag to walk back)."""
     playback_rate: float = 1.0
     """The clips play at this fraction of their recorded speed: the reference advances by
     ``playback_rate`` times the policy step and its velocities are scaled by it, so a slowed walk
@@ -77,9 +73,6 @@ class MotionCfg:
             raise ValueError(f"task.motion.bin_s: {self.bin_s}; expected a positive length (s)")
         if not 0 < self.playback_rate <= 2:
             raise ValueError(f"task.motion.playback_rate: {self.playback_rate}; expected a speed factor in (0, 2]")
-        if not self.root_kick_release_s >= 0:
-            raise ValueError(f"task.motion.root_kick_release_s: {self.root_kick_release_s}; expected a duration "
-                             ">= 0 (s)")
 
 
 @dataclass
@@ -108,8 +101,6 @@ class TrackRewardsCfg(RewardWeights):
     """The pelvis's heading against the root target's (exp, sigma 0.5 rad): turn with the clip."""
     anchor_pos: float = 0.5
     anchor_rot: float = 0.5
-    pelvis_height: float = 0.0
-    """The pelvis's height against the reference's (exp, sigma 0.05 m): no crouching."""
     joint_pos: float = 0.5
     foot_contact: float = 0.2
     foot_slip: float = -0.2

@@ -17,7 +17,6 @@ task:
     - anchor_orientation
     root_leash_m: 1.0
     root_leash_rad: 0.8
-    root_kick_release_s: 0.0
     playback_rate: 1.0
   forces:
     enabled: false
@@ -71,7 +70,6 @@ task:
     root_yaw: 0.0
     anchor_pos: 0.5
     anchor_rot: 0.5
-    pelvis_height: 0.0
     joint_pos: 0.5
     foot_contact: 0.2
     foot_slip: -0.2
