@@ -6,6 +6,7 @@
   ceer-eval tracking --policy STUDENT --commands FILE.csv... [--pushes off|kicks] ...
                                                           (command files played to a student)
   ceer-eval tracking ... [--video DIR [--video-episodes N]] [--plots DIR]   (MP4s and PNGs of the episodes)
+  ceer-eval tracking ... --playback-rate R               (the clips slowed down, as a curriculum phase's)
   ceer-eval tracking --policy STUDENT ... --true-groups privileged [ref_joints]
                                                           (its policy on the true groups)
   ceer-eval table1 --runs RUN... [--split held_out | --motions PATH...] [--episodes N] [--out DIR]
@@ -117,9 +118,11 @@ def load_tracking_run(policy: Path) -> tuple[Path, DictConfig]:
     return ckpt, cfg
 
 
-def make_eval_env(cfg: DictConfig, motions: list[Path], pushes: str, num_envs: int, seed: int):
+def make_eval_env(cfg: DictConfig, motions: list[Path], pushes: str, num_envs: int, seed: int,
+                  playback_rate: float = 1.0):
     """The evaluation variant of the run's task on ``motions`` (``ceer_envs.tasks.track_eval``)."""
-    return make_env(cfg, num_envs=num_envs, seed=seed, task=te.evaluation_task(task_of(cfg), motions, pushes))
+    return make_env(cfg, num_envs=num_envs, seed=seed,
+                    task=te.evaluation_task(task_of(cfg), motions, pushes, playback_rate))
 
 
 COMMAND_PUSHES = ("off", "kicks")
@@ -183,14 +186,22 @@ def require_student(ckpt: Path, cfg: DictConfig, what: str) -> None:
 def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: str = "default",
                       episodes: int = 20, seed: int = 0, num_envs: int = 16,
                       commands: list[Path] | None = None, media: MediaRequest | None = None,
-                      true_groups: tuple[str, ...] = ()) -> dict:
+                      true_groups: tuple[str, ...] = (), playback_rate: float = 1.0) -> dict:
     """Play ``motions`` (their reference's commands) or ``commands`` (command files, to a policy
     that reads only ``proprio`` and ``command_ee``) through the policy; see the module docstring.
-    ``true_groups``: a student's estimated groups its policy reads true (``--true-groups``)."""
+    ``true_groups``: a student's estimated groups its policy reads true (``--true-groups``);
+    ``playback_rate``: the clips' speed (``--playback-rate``; clips only)."""
     if (motions is None) == (commands is None):
         raise ValueError("evaluate_tracking: give either motions or commands")
     if commands is None:
-        return _evaluate(policy, list(motions), pushes, episodes, seed, num_envs, None, media, true_groups)
+        result = _evaluate(policy, list(motions), pushes, episodes, seed, num_envs, None, media, true_groups,
+                           playback_rate)
+        if playback_rate != 1.0:
+            result["playback_rate"] = playback_rate
+        return result
+    if playback_rate != 1.0:
+        raise ValueError(f"--playback-rate {playback_rate} with --commands: a command file plays at its own "
+                         "rate; slow down clips (--motions, --split) instead")
     ckpt, cfg = load_tracking_run(policy)
     require_student(ckpt, cfg, "--commands")
     if pushes not in COMMAND_PUSHES:
@@ -206,10 +217,10 @@ def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: s
 
 def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, seed: int, num_envs: int,
               command_rows: dict[str, np.ndarray] | None, media: MediaRequest | None = None,
-              true_groups: tuple[str, ...] = ()) -> dict:
+              true_groups: tuple[str, ...] = (), playback_rate: float = 1.0) -> dict:
     ckpt, cfg = load_tracking_run(policy)
     n = max(1, min(num_envs, episodes))
-    env = make_eval_env(cfg, motions, pushes, n, seed)
+    env = make_eval_env(cfg, motions, pushes, n, seed, playback_rate)
     names = te.clip_names(env)
     te.play_clips(env, [i % len(names) for i in range(episodes)])
     env.reset(seed=seed)
@@ -300,6 +311,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--pushes", choices=PUSH_MODES, default="default",
                    help="default: training's spring forces and pelvis kicks; springs or kicks: one; off: neither")
     p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--playback-rate", type=float, default=1.0, metavar="R",
+                   help="play the clips at R times their recorded speed (a curriculum phase's; default 1)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--num-envs", type=int, default=16, help="worlds simulated at once")
     p.add_argument("--out", type=Path, default=Path("eval_out"))
@@ -427,7 +440,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.video or args.plots:
             media = MediaRequest(args.video, args.plots, args.video_episodes)
         return evaluate_tracking(args.policy, motions, args.pushes, args.episodes, args.seed, args.num_envs,
-                                 commands=args.commands, media=media, true_groups=tuple(args.true_groups))
+                                 commands=args.commands, media=media, true_groups=tuple(args.true_groups),
+                                 playback_rate=args.playback_rate)
 
     return _report(compute,
                    markdown_table, args.out / "results.json")

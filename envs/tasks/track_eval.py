@@ -1,6 +1,6 @@
 """The tracking task's evaluation variant and the env's typed read-out.
 
-Evaluation plays chosen clips from their start, as recorded (``playback_rate`` 1), one episode
+Evaluation plays chosen clips from their start, as recorded (unless asked), one episode
 each, with no randomisation and no observation noise; only a fall (``FALL_TERMS``, or an unstable
 simulation) ends an episode early, and the disturbances are one of ``PUSH_MODES``. Its push
 protocol is fixed (``EVAL_FORCE_MODE_PROBS``, ``EVAL_PUSHES``), whatever a policy trained with, so
@@ -47,14 +47,17 @@ CLIP_END = "clip_end"
 UNSTABLE = "unstable"
 
 
-def evaluation_task(cfg: TrackTaskCfg, motions: list[str | Path], pushes: str = "default") -> TrackTaskCfg:
-    """``cfg`` made into its evaluation variant on the clips ``motions`` (see the module docstring)."""
+def evaluation_task(cfg: TrackTaskCfg, motions: list[str | Path], pushes: str = "default",
+                    playback_rate: float = 1.0) -> TrackTaskCfg:
+    """``cfg`` made into its evaluation variant on the clips ``motions`` (see the module docstring);
+    ``playback_rate`` below 1 plays them slowed down, as a run's curriculum phase trained on them."""
     if pushes not in PUSH_MODES:
         raise ValueError(f"--pushes {pushes}: expected one of {', '.join(PUSH_MODES)}")
     return dataclasses.replace(
         cfg,
         motion=dataclasses.replace(cfg.motion, motions=[str(m) for m in motions], extra_motions=[], split=None,
-                                   mirrored=False, bin_failures=None, bin_group_shares={}, playback_rate=1.0),
+                                   mirrored=False, bin_failures=None, bin_group_shares={},
+                                   playback_rate=playback_rate),
         forces=ForceCfg(enabled=pushes in ("default", "springs"), mode_probs=EVAL_FORCE_MODE_PROBS),
         pushes=dataclasses.replace(EVAL_PUSHES, speed_m_s=EVAL_PUSHES.speed_m_s if pushes in ("default", "kicks")
                                    else 0.0),
