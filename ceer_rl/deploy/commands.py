@@ -93,8 +93,7 @@ class ClipCommands:
         """The command at time ``t_s`` of the clip for a robot whose pelvis is at the given pose."""
         clip, t = np.zeros(1, int), np.array([t_s])
         fr = self.library.frame(clip, t)
-        robot_qpos = np.concatenate((pelvis_pos_w, pelvis_quat_w))[None]
-        pos, quat, lin, ang = anchored_targets(robot_qpos, fr)
+        pos, quat, lin, ang = anchored_targets(pelvis_pos_w[None, 0:2], math_np.yaw_from_quat(pelvis_quat_w[None]), fr)
         ref_yaw = math_np.yaw_from_quat(fr.body_quat_w[:, 0])
         self.placement = leashed_placement(self.placement, fr.body_pos_w[:, 0], ref_yaw, pelvis_pos_w[None, 0:2],
                                            math_np.yaw_from_quat(pelvis_quat_w[None]), self.leash_m, self.leash_rad)

@@ -18,6 +18,11 @@ and turns as the clip does. It is held on a leash: when the robot lags more than
 so that it is that far ahead and no farther. ``root_target_pos_w`` (N, 3; z: the reference
 height) and ``root_target_yaw`` (N,) hold it; :meth:`future_root_target` looks ahead.
 
+With ``anchor_at_root_target`` the body targets are anchored at the root target instead of the
+robot's pelvis: every body's target then sits where the clip has gone, up to the leash ahead of
+the robot, so the whole body is asked to travel (the pelvis-anchored targets are met by stepping
+in place).
+
 ``playback_rate`` below 1 plays every clip slowed down: ``times_s`` (clip time) advances by that
 fraction of each step and the reference's velocities are scaled by it (:func:`slowed_frame`).
 """
@@ -97,12 +102,13 @@ class MotionReference(Component):
                  mirrored: bool = False, failure_terms: tuple[str, ...] | None = None,
                  uniform_ratio: float = DEFAULT_UNIFORM_RATIO, extra_motions: list[str] | None = None,
                  group_shares: dict[str, float] | None = None, leash_m: float = 1.0,
-                 leash_rad: float = 0.8, playback_rate: float = 1.0) -> None:
+                 leash_rad: float = 0.8, playback_rate: float = 1.0, anchor_at_root_target: bool = False) -> None:
         """``failure_terms``: the termination terms that count as an episode's failure for the
         adaptive bins (None: any failure termination); ``uniform_ratio``: the share of episodes
         started in a uniformly drawn bin; ``group_shares``: fixed shares of them for some clip
         folders; ``leash_m``, ``leash_rad``: the longest lag of the robot's pelvis behind the root
-        target (m, rad); ``playback_rate``: clip time per unit of simulated time (1: as recorded)."""
+        target (m, rad); ``playback_rate``: clip time per unit of simulated time (1: as recorded);
+        ``anchor_at_root_target``: the body targets anchored at the root target, not the pelvis."""
         if not (leash_m > 0 and leash_rad > 0):
             raise ValueError(f"task.motion.root_leash_m, root_leash_rad: {leash_m}, {leash_rad}; expected "
                              "positive lengths (m, rad)")
@@ -110,6 +116,7 @@ class MotionReference(Component):
         if not 0 < playback_rate <= 2:
             raise ValueError(f"task.motion.playback_rate: {playback_rate}; expected a speed factor in (0, 2]")
         self.playback_rate = float(playback_rate)
+        self.anchor_at_root_target = bool(anchor_at_root_target)
         self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored, uniform_ratio,
                                     extra_motions, group_shares)
         self.failure_terms = failure_terms
@@ -208,24 +215,32 @@ class MotionReference(Component):
         """Reference frame and anchored targets of every world, or of worlds ``ids`` only."""
         if ids is None:
             self.frame = self._frame()
-            targets = anchored_targets(env.sim.qpos, self.frame)
-            (self.body_pos_target_w, self.body_quat_target_w,
-             self.body_lin_vel_target_w, self.body_ang_vel_target_w) = targets
             self.placement = leashed_placement(self.placement, self.frame.body_pos_w[:, 0],
                                                math_np.yaw_from_quat(self.frame.body_quat_w[:, 0]),
                                                env.sim.qpos[:, 0:2], math_np.yaw_from_quat(env.sim.qpos[:, 3:7]),
                                                self.leash_m, self.leash_rad)
             self.root_target_pos_w, self.root_target_yaw = place_planar(
                 self.placement, self.frame.body_pos_w[:, 0], math_np.yaw_from_quat(self.frame.body_quat_w[:, 0]))
+            (self.body_pos_target_w, self.body_quat_target_w,
+             self.body_lin_vel_target_w, self.body_ang_vel_target_w) = anchored_targets(*self._anchor(env), self.frame)
             return
         fr = self._frame(ids)
         for f in dataclasses.fields(fr):
             getattr(self.frame, f.name)[ids] = getattr(fr, f.name)
-        for full, part in zip((self.body_pos_target_w, self.body_quat_target_w, self.body_lin_vel_target_w,
-                               self.body_ang_vel_target_w), anchored_targets(env.sim.qpos[ids], fr), strict=True):
-            full[ids] = part
         pos, yaw = place_planar(self.placement[ids], fr.body_pos_w[:, 0], math_np.yaw_from_quat(fr.body_quat_w[:, 0]))
         self.root_target_pos_w[ids], self.root_target_yaw[ids] = pos, yaw
+        for full, part in zip((self.body_pos_target_w, self.body_quat_target_w, self.body_lin_vel_target_w,
+                               self.body_ang_vel_target_w), anchored_targets(*self._anchor(env, ids), fr), strict=True):
+            full[ids] = part
+
+    def _anchor(self, env: CeerVectorEnv, ids: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Where the body targets are anchored, (x, y) and yaw of every world or of worlds ``ids``:
+        the robot's pelvis, or (``anchor_at_root_target``) the root target."""
+        sel = slice(None) if ids is None else ids
+        if self.anchor_at_root_target:
+            return self.root_target_pos_w[sel, 0:2], self.root_target_yaw[sel]
+        qpos = env.sim.qpos[sel]
+        return qpos[:, 0:2], math_np.yaw_from_quat(qpos[:, 3:7])
 
     def _frame(self, ids: np.ndarray | None = None) -> MotionFrame:
         """The reference of every world, or of worlds ``ids``, at its clip time, slowed by the rate."""
@@ -243,18 +258,16 @@ def slowed_frame(fr: MotionFrame, rate: float) -> MotionFrame:
                                body_ang_vel_w=fr.body_ang_vel_w * rate)
 
 
-def anchored_targets(robot_qpos: np.ndarray, fr: MotionFrame) -> tuple[np.ndarray, ...]:
-    """Reference bodies moved so that the reference pelvis sits at the robot's pelvis x, y and
-    yaw (height and tilt stay the reference's): positions, quaternions, linear and angular
-    velocities in the world frame. ``robot_qpos``: (n, 36) for the n worlds of ``fr``."""
-    robot_pos = robot_qpos[:, 0:3]
-    robot_yaw = math_np.yaw_from_quat(robot_qpos[:, 3:7])
+def anchored_targets(anchor_xy: np.ndarray, anchor_yaw: np.ndarray, fr: MotionFrame) -> tuple[np.ndarray, ...]:
+    """Reference bodies moved so that the reference pelvis sits at ``anchor_xy`` (n, 2) with
+    heading ``anchor_yaw`` (n,), the robot's pelvis or the root target (height and tilt stay the
+    reference's): positions, quaternions, linear and angular velocities in the world frame."""
     ref_anchor = fr.body_pos_w[:, 0]
-    dyaw = math_np.quat_from_yaw(robot_yaw - math_np.yaw_from_quat(fr.body_quat_w[:, 0]))  # (n, 4)
+    dyaw = math_np.quat_from_yaw(anchor_yaw - math_np.yaw_from_quat(fr.body_quat_w[:, 0]))  # (n, 4)
     rel = fr.body_pos_w - ref_anchor[:, None, :]
     dq = np.repeat(dyaw[:, None, :], rel.shape[1], axis=1)
     pos = math_np.quat_rotate(dq, rel)
-    pos[..., 0:2] += robot_pos[:, None, 0:2]
+    pos[..., 0:2] += anchor_xy[:, None, :]
     pos[..., 2] += ref_anchor[:, None, 2]
     return (pos, math_np.quat_mul(dq, fr.body_quat_w), math_np.quat_rotate(dq, fr.body_lin_vel_w),
             math_np.quat_rotate(dq, fr.body_ang_vel_w))
@@ -302,4 +315,4 @@ def make_motion_reference(cfg: MotionCfg):
         failure_terms=None if cfg.bin_failures is None else tuple(cfg.bin_failures),
         uniform_ratio=cfg.bin_uniform_ratio, extra_motions=cfg.extra_motions,
         group_shares=dict(cfg.bin_group_shares) or None, leash_m=cfg.root_leash_m, leash_rad=cfg.root_leash_rad,
-        playback_rate=cfg.playback_rate)
+        playback_rate=cfg.playback_rate, anchor_at_root_target=cfg.anchor_at_root_target)
