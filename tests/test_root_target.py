@@ -167,12 +167,3 @@ def test_body_targets_anchored_at_the_root_target_lead_a_robot_that_stands_still
     at_root, at_pelvis = run(True), run(False)
     assert 0.25 < at_root.max() <= 0.3 + 1e-9
     assert at_pelvis.max() < 1e-9
-
-
-def test_evaluation_holds_the_root_target_on_the_default_leash():
-    from ceer_envs.registry import task_settings
-    from ceer_envs.tasks.track_eval import EVAL_ROOT_LEASH, evaluation_task
-
-    cfg = task_settings("CEER/G1Track-v0", {"motion": {"root_leash_m": 0.3, "root_leash_rad": 0.4}})
-    ev = evaluation_task(cfg, ["clip.npz"]).motion
-    assert (ev.root_leash_m, ev.root_leash_rad) == EVAL_ROOT_LEASH == (1.0, 0.8)

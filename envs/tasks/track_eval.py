@@ -1,10 +1,10 @@
 """The tracking task's evaluation variant and the env's typed read-out.
 
-Evaluation plays chosen clips from their start, as recorded (unless asked), one episode each,
-with no randomisation and no observation noise; only a fall (``FALL_TERMS``, or an unstable
+Evaluation plays chosen clips from their start, as recorded (unless asked), one episode
+each, with no randomisation and no observation noise; only a fall (``FALL_TERMS``, or an unstable
 simulation) ends an episode early, and the disturbances are one of ``PUSH_MODES``. Its push
-protocol and root leash are fixed (``EVAL_FORCE_MODE_PROBS``, ``EVAL_PUSHES``, ``EVAL_ROOT_LEASH``),
-whatever a policy trained with, so numbers compare across checkpoints.
+protocol is fixed (``EVAL_FORCE_MODE_PROBS``, ``EVAL_PUSHES``), whatever a policy trained with, so
+numbers compare across checkpoints.
 
 :func:`readout` gives what an evaluator measures, per world, as named arrays; the other functions
 drive the evaluation (clip playlists, probe forces) and read the adaptive sampling bins. Code
@@ -39,9 +39,6 @@ EVAL_FORCE_MODE_PROBS = (0.1, 0.2, 0.2, 0.25, 0.25)
 settings are ForceCfg's defaults)."""
 EVAL_PUSHES = PushCfg(speed_m_s=0.5, interval_s=(4.0, 8.0))
 """The pelvis kicks in evaluation."""
-EVAL_ROOT_LEASH = (1.0, 0.8)
-"""The root target's leash in evaluation (m, rad; ``MotionCfg``'s defaults), whatever a run trained
-with: the root part of the command, and so ``root_disp_err_m``, includes the lag up to it."""
 HANDS = ("left_hand", "right_hand")
 HAND_BODIES = ("left_wrist_yaw_link", "right_wrist_yaw_link")
 """The bodies whose orientation is the hands' (the EE sites sit on them)."""
@@ -60,8 +57,7 @@ def evaluation_task(cfg: TrackTaskCfg, motions: list[str | Path], pushes: str = 
         cfg,
         motion=dataclasses.replace(cfg.motion, motions=[str(m) for m in motions], extra_motions=[], split=None,
                                    mirrored=False, bin_failures=None, bin_group_shares={},
-                                   playback_rate=playback_rate, root_leash_m=EVAL_ROOT_LEASH[0],
-                                   root_leash_rad=EVAL_ROOT_LEASH[1]),
+                                   playback_rate=playback_rate),
         forces=ForceCfg(enabled=pushes in ("default", "springs"), mode_probs=EVAL_FORCE_MODE_PROBS),
         pushes=dataclasses.replace(EVAL_PUSHES, speed_m_s=EVAL_PUSHES.speed_m_s if pushes in ("default", "kicks")
                                    else 0.0),
