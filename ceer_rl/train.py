@@ -62,7 +62,9 @@ def train(cfg: DictConfig) -> Path:
     start = checkpoint_iteration(state) + 1 if state is not None else 0
     total = int(cfg.max_iterations)
 
-    phase = sched.phase_at(phases, start)
+    # the runner of the phase that wrote the checkpoint loads it (a Distillation save at the end of
+    # its phase is resumed by Distillation, and the loop below switches to the next phase's PPO)
+    phase = sched.phase_at(phases, start - 1 if state is not None else start)
     phase_cfg = sched.config_at(cfg, phase)
     t0 = time.perf_counter()
     env = make_env(cfg, task=task_of(phase_cfg), seed=_env_seed(cfg, phase))

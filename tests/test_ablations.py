@@ -98,7 +98,7 @@ def _train(run_dir, iterations):
 
 
 def test_no_fq_distils_then_fine_tunes_and_the_evaluator_loads_its_student(tmp_path, shipped_teacher_check):
-    """rsl-rl's Distillation for two iterations, resumed in it, then PPO from the distilled student
+    """rsl-rl's Distillation for two iterations, resumed in it and at its end, then PPO from the distilled student
     (the teacher's critic and action noise); each save's policy is what the evaluator runs."""
     import torch
 
@@ -111,9 +111,12 @@ def test_no_fq_distils_then_fine_tunes_and_the_evaluator_loads_its_student(tmp_p
     distilled = load_checkpoint(run / "model_0.pt")
     assert "student_state_dict" in distilled and "actor_state_dict" not in distilled
     shipped_teacher_check(distilled["teacher_state_dict"])  # the teacher it distils is the shipped one
-    second = _train(run, 4)
+    second = _train(run, 2)  # resumed in stage 1, to its last iteration
     assert second.returncode == 0, second.stderr[-3000:]
-    assert "(1 iterations done)" in second.stdout and "iteration 2: PPO from here on" in second.stdout
+    assert "(1 iterations done)" in second.stdout and "PPO from here on" not in second.stdout
+    third = _train(run, 4)  # resumed from the last Distillation save: PPO from the next iteration
+    assert third.returncode == 0, third.stderr[-3000:]
+    assert "(2 iterations done)" in third.stdout and "iteration 2: PPO from here on" in third.stdout
     stage1, stage2 = load_checkpoint(run / "model_1.pt"), load_checkpoint(run / "model_2.pt")
     assert "student_state_dict" in stage1 and "actor_state_dict" in stage2 and "critic_state_dict" in stage2
     torch.testing.assert_close(stage2["actor_state_dict"]["distribution.std_param"],
