@@ -65,7 +65,8 @@ class MotionCfg:
     """The clips play at this fraction of their recorded speed: the reference advances by
     ``playback_rate`` times the policy step and its velocities are scaled by it, so a slowed walk
     is still a consistent one (the legs step as slowly as the root travels). Below 1: a training
-    curriculum for travel; evaluation always plays the clips as recorded."""
+    curriculum for travel; evaluation plays the clips as recorded unless asked
+    (``ceer-eval tracking --playback-rate``)."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.bin_uniform_ratio <= 1.0:
