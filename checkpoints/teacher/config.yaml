@@ -17,7 +17,6 @@ task:
     - anchor_orientation
     root_leash_m: 1.0
     root_leash_rad: 0.8
-    anchor_at_root_target: false
     playback_rate: 1.0
   forces:
     enabled: true

@@ -18,11 +18,6 @@ and turns as the clip does. It is held on a leash: when the robot lags more than
 so that it is that far ahead and no farther. ``root_target_pos_w`` (N, 3; z: the reference
 height) and ``root_target_yaw`` (N,) hold it; :meth:`future_root_target` looks ahead.
 
-With ``anchor_at_root_target`` the body targets are anchored at the root target instead of the
-robot's pelvis: every body's target then sits where the clip has gone, up to the leash ahead of
-the robot, so the whole body is asked to travel (the pelvis-anchored targets are met by stepping
-in place).
-
 ``playback_rate`` below 1 plays every clip slowed down: ``times_s`` (clip time) advances by that
 fraction of each step and the reference's velocities are scaled by it (:func:`slowed_frame`).
 """
@@ -102,13 +97,12 @@ class MotionReference(Component):
                  mirrored: bool = False, failure_terms: tuple[str, ...] | None = None,
                  uniform_ratio: float = DEFAULT_UNIFORM_RATIO, extra_motions: list[str] | None = None,
                  group_shares: dict[str, float] | None = None, leash_m: float = 1.0,
-                 leash_rad: float = 0.8, playback_rate: float = 1.0, anchor_at_root_target: bool = False) -> None:
+                 leash_rad: float = 0.8, playback_rate: float = 1.0) -> None:
         """``failure_terms``: the termination terms that count as an episode's failure for the
         adaptive bins (None: any failure termination); ``uniform_ratio``: the share of episodes
         started in a uniformly drawn bin; ``group_shares``: fixed shares of them for some clip
         folders; ``leash_m``, ``leash_rad``: the longest lag of the robot's pelvis behind the root
-        target (m, rad); ``playback_rate``: clip time per unit of simulated time (1: as recorded);
-        ``anchor_at_root_target``: the body targets anchored at the root target, not the pelvis."""
+        target (m, rad); ``playback_rate``: clip time per unit of simulated time (1: as recorded)."""
         if not (leash_m > 0 and leash_rad > 0):
             raise ValueError(f"task.motion.root_leash_m, root_leash_rad: {leash_m}, {leash_rad}; expected "
                              "positive lengths (m, rad)")
@@ -116,7 +110,6 @@ class MotionReference(Component):
         if not 0 < playback_rate <= 2:
             raise ValueError(f"task.motion.playback_rate: {playback_rate}; expected a speed factor in (0, 2]")
         self.playback_rate = float(playback_rate)
-        self.anchor_at_root_target = bool(anchor_at_root_target)
         self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored, uniform_ratio,
                                     extra_motions, group_shares)
         self.failure_terms = failure_terms
@@ -235,11 +228,8 @@ class MotionReference(Component):
 
     def _anchor(self, env: CeerVectorEnv, ids: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Where the body targets are anchored, (x, y) and yaw of every world or of worlds ``ids``:
-        the robot's pelvis, or (``anchor_at_root_target``) the root target."""
-        sel = slice(None) if ids is None else ids
-        if self.anchor_at_root_target:
-            return self.root_target_pos_w[sel, 0:2], self.root_target_yaw[sel]
-        qpos = env.sim.qpos[sel]
+        the robot's pelvis."""
+        qpos = env.sim.qpos[slice(None) if ids is None else ids]
         return qpos[:, 0:2], math_np.yaw_from_quat(qpos[:, 3:7])
 
     def _frame(self, ids: np.ndarray | None = None) -> MotionFrame:
@@ -315,4 +305,4 @@ def make_motion_reference(cfg: MotionCfg):
         failure_terms=None if cfg.bin_failures is None else tuple(cfg.bin_failures),
         uniform_ratio=cfg.bin_uniform_ratio, extra_motions=cfg.extra_motions,
         group_shares=dict(cfg.bin_group_shares) or None, leash_m=cfg.root_leash_m, leash_rad=cfg.root_leash_rad,
-        playback_rate=cfg.playback_rate, anchor_at_root_target=cfg.anchor_at_root_target)
+        playback_rate=cfg.playback_rate)

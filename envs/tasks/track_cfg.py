@@ -57,10 +57,6 @@ class MotionCfg:
     ahead of the robot's pelvis horizontally (m); beyond, the clip's placement is dragged along."""
     root_leash_rad: float = 0.8
     """The same for heading (rad)."""
-    anchor_at_root_target: bool = False
-    """Anchor the body targets at the root target instead of the robot's pelvis (x, y, heading):
-    a lag behind the clip is then an error of every body's target, up to the leash, not of the
-    root terms alone."""
     playback_rate: float = 1.0
     """The clips play at this fraction of their recorded speed: the reference advances by
     ``playback_rate`` times the policy step and its velocities are scaled by it, so a slowed walk
