@@ -2,8 +2,8 @@
 
 Writes ``OUT/model.pt`` and the run's ``config.yaml`` beside it (``ceer-eval --policy OUT``
 reads both). The shipped file is the run's latest save or, when the recipe's
-``ship.average_saves`` is N > 1, the mean of its last N saves ``ship.every`` iterations apart
-(``ceer_rl.average``). Beside it: ``CARD.md`` (the policy's interface, training compute, git
+``ship.average_saves`` is N > 1, the mean of its last save and the N - 1 saves before it at the
+multiples of ``ship.every`` (``ceer_rl.average``). Beside it: ``CARD.md`` (the policy's interface, training compute, git
 commit, package versions, one pooled evaluation table, the commands), ``card.json`` (the same as
 data, with every evaluation given by ``--eval results.json ...``) and ``curve.csv`` (the learning
 curve from the run's TensorBoard logs). ``--parent-card CARD.json``: the card of the shipped
@@ -31,7 +31,6 @@ from importlib import metadata
 from pathlib import Path
 
 from ceer_envs.atomic import copy_atomic, write_json_atomic, write_text_atomic
-from ceer_rl.average import save_paths
 from ceer_rl.config import load_run_config, make_env, runner_cfg
 from ceer_rl.metrics import pool_results
 from ceer_rl.rsl_adapter import (
@@ -63,14 +62,32 @@ def run_saves(run: Path) -> dict[int, Path]:
     return out
 
 
+def shipped_iterations(last: int, average_saves: int, every: int) -> list[int]:
+    """The saves the shipped file is the mean of: the last one (``last``) and the
+    ``average_saves - 1`` multiples of ``every`` before it, oldest first. A run's saves are the
+    multiples of its save interval and its final iteration, so a run of 3,000 iterations ships
+    the mean of 2500, 2550, ..., 2950 and 2999, one of 17,251 that of 16750, ..., 17250."""
+    if average_saves < 1 or every < 1:
+        raise ValueError(f"ship.average_saves: {average_saves}, ship.every: {every}; expected positive counts")
+    grid = [it for it in range(last - last % every, -1, -every) if it != last][: average_saves - 1]
+    if len(grid) < average_saves - 1:
+        raise ValueError(f"ship.average_saves: {average_saves} saves {every} iterations apart end at {last}; "
+                         f"expected a run of at least {(average_saves - 1) * every} iterations")
+    return sorted([last, *grid])
+
+
 def shipped_state(run: Path, average_saves: int, every: int) -> tuple[dict, list[Path]]:
-    """The state to ship and the saves it comes from: the latest save, or the mean of the last
-    ``average_saves`` saves ``every`` iterations apart."""
+    """The state to ship and the saves it comes from: the latest save, or the mean of it and the
+    saves before it (:func:`shipped_iterations`)."""
     saves = run_saves(run)
     if not saves:
         raise FileNotFoundError(f"{run}: no model_<it>.pt")
-    last = max(saves)
-    paths = save_paths(run, last - every * (max(1, average_saves) - 1), last, every)
+    its = shipped_iterations(max(saves), max(1, average_saves), every)
+    missing = [f"model_{it}.pt" for it in its if it not in saves]
+    if missing:
+        raise FileNotFoundError(f"{run}: {len(missing)} of the {len(its)} saves averaged by ship.average_saves "
+                                f"are missing (first: {missing[0]})")
+    paths = [saves[it] for it in its]
     return (average_checkpoints(paths) if len(paths) > 1 else load_checkpoint(paths[0])), paths
 
 

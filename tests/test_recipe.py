@@ -35,9 +35,10 @@ def _flat(d, prefix=""):
     return out
 
 
-def test_stage_teacher_composes_the_shipped_teachers_settings():
-    composed = _flat(OmegaConf.to_container(_compose(["stage=teacher"]), resolve=True))
-    shipped = _flat(OmegaConf.to_container(OmegaConf.load(ROOT / "checkpoints" / "teacher" / "config.yaml")))
+@pytest.mark.parametrize("stage", ["teacher", "student"])
+def test_the_stage_composes_its_shipped_checkpoints_settings(stage):
+    composed = _flat(OmegaConf.to_container(_compose([f"stage={stage}"]), resolve=True))
+    shipped = _flat(OmegaConf.to_container(OmegaConf.load(ROOT / "checkpoints" / stage / "config.yaml")))
     assert set(composed) == set(shipped)
     differ = {k: (composed[k], shipped[k]) for k in composed if k not in IGNORED and composed[k] != shipped[k]}
     assert differ == {}

@@ -262,3 +262,30 @@ def test_training_with_symmetry_runs(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "symmetry: true" in (run / "config.yaml").read_text()
     assert "Mean symmetry loss" in proc.stdout  # rsl-rl's Symmetry extension ran in the update
+
+
+def test_the_shipped_average_takes_the_final_save_and_the_multiples_before_it(tmp_path):
+    """A run's saves are the multiples of its save interval and its final iteration: 3,000
+    iterations ship the mean of 2500, ..., 2950 and 2999; 17,251 that of 16750, ..., 17250; a save
+    the mean needs that is missing, or a run too short for it, is refused by name."""
+    from ceer_rl.ship import shipped_iterations, shipped_state
+
+    assert shipped_iterations(2999, 11, 50) == [*range(2500, 3000, 50), 2999]
+    assert shipped_iterations(17250, 11, 50) == list(range(16750, 17251, 50))
+    assert shipped_iterations(3, 3, 1) == [1, 2, 3]
+    assert shipped_iterations(2999, 1, 50) == [2999]
+    with pytest.raises(ValueError, match=r"ship.average_saves: 11 saves 50 iterations apart end at 120; "
+                                         r"expected a run of at least 500 iterations"):
+        shipped_iterations(120, 11, 50)
+    with pytest.raises(ValueError, match=r"ship.average_saves: 0, ship.every: 50; expected positive counts"):
+        shipped_iterations(2999, 0, 50)
+    for it in (0, 50, 99):
+        torch.save({"actor_state_dict": {"w": torch.full((2,), float(it))}, "critic_state_dict": {"w": torch.zeros(1)},
+                    "iter": it}, tmp_path / f"model_{it}.pt")
+    state, paths = shipped_state(tmp_path, 3, 50)
+    assert [p.name for p in paths] == ["model_0.pt", "model_50.pt", "model_99.pt"]
+    torch.testing.assert_close(state["actor_state_dict"]["w"], torch.full((2,), 149 / 3))
+    (tmp_path / "model_50.pt").unlink()
+    with pytest.raises(FileNotFoundError, match=r"1 of the 3 saves averaged by ship.average_saves are missing "
+                                                r"\(first: model_50.pt\)"):
+        shipped_state(tmp_path, 3, 50)

@@ -193,7 +193,7 @@ schedule:
 - start: 1500
   set: {}
 ship:
-  average_saves: 1
+  average_saves: 31
   every: 50
 stage:
   name: student

@@ -20,6 +20,9 @@ stage:
 init_from: ${ablation.teacher}   # ablation=ours: checkpoints/teacher/model.pt
 run_name: ${ablation.name}-seed${seed}
 max_iterations: ${oc.select:ablation.student_iterations,3000}   # Table I's ablations: a shorter, stated budget
+ship:
+  average_saves: 31   # the shipped file: the mean of stage 2's saves 1500, 1550, ..., 2950 and 2999
+  every: 50
 task:
   rewards: {ee_impedance: 3.0, ee_rot: 1.0}
   observations: {imu_history: 25}
