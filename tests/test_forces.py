@@ -260,3 +260,28 @@ def test_root_motion_terms_compare_the_pelvis_with_the_reference_pelvis():
     m.body_ang_vel_target_w[:, 0, 2] = trk.state.body_ang_vel_w(env)[:, 0, 2] + [0.7, 0.0]
     np.testing.assert_allclose(trk.root_yaw_rate_exp(env), [np.exp(-1.0), 1.0])  # sigma 0.7 rad/s
 
+
+
+def test_the_hands_kernel_width_reaches_the_reward_and_is_not_a_weight():
+    """task.rewards.ee_impedance_sigma_m is ee_impedance's sigma: a hand 0.05 m from its impedance
+    target scores exp(-1) at 0.05 m and exp(-0.25) at the default 0.1 m; the width is no reward
+    term's weight, and a width that is not positive is refused by name."""
+    from ceer_envs.tasks.track_cfg import TrackRewardsCfg
+
+    assert "ee_impedance_sigma_m" not in TrackRewardsCfg().weights()
+    with pytest.raises(ValueError, match=r"task\.rewards\.ee_impedance_sigma_m: -0\.1; expected a positive"):
+        TrackRewardsCfg(ee_impedance_sigma_m=-0.1)
+    scores = {}
+    for sigma in (0.05, None):
+        task = {"forces": {"enabled": False}, "randomization": {"enabled": False}}
+        if sigma is not None:
+            task["rewards"] = {"ee_impedance_sigma_m": sigma}
+        env = make_vec_env("CEER/G1Track-v0", num_envs=1, seed=0, nthread=1, task=task)
+        env.reset(seed=0)
+        term = env.rewards.terms["ee_impedance"]
+        f = env.components["forces"]
+        f.x_imp_w = f.point_pos_w(env).copy()
+        f.x_imp_w[:, 0:2, 0] += 0.05  # both hands' targets 5 cm ahead in x
+        scores[sigma] = float(term(env)[0])
+    np.testing.assert_allclose(scores[0.05], np.exp(-1.0), rtol=1e-9)
+    np.testing.assert_allclose(scores[None], np.exp(-0.25), rtol=1e-9)

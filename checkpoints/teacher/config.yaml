@@ -54,6 +54,7 @@ task:
     - 8.0
   rewards:
     ee_impedance: 1.0
+    ee_impedance_sigma_m: 0.1
     force_excess: -0.05
     force_excess_points:
     - left_hand

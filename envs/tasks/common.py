@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import ClassVar
 
 from ceer_envs import mirror as mir
 from ceer_envs.env_cfg import Component
@@ -89,7 +90,10 @@ class ObservationsCfg:
 
 class RewardWeights:
     """Base of a task's reward settings: every ``float`` field is the weight of the reward term of
-    that name (other fields are the terms' parameters)."""
+    that name, but those named in ``PARAMETERS`` (and every other field) are the terms' parameters."""
+
+    PARAMETERS: ClassVar[tuple[str, ...]] = ()
 
     def weights(self) -> dict[str, float]:
-        return {f.name: float(getattr(self, f.name)) for f in dataclasses.fields(self) if f.type in ("float", float)}
+        return {f.name: float(getattr(self, f.name)) for f in dataclasses.fields(self)
+                if f.type in ("float", float) and f.name not in self.PARAMETERS}

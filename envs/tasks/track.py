@@ -52,7 +52,7 @@ def make_track_cfg(cfg: TrackTaskCfg | None = None) -> EnvCfg:
     command = {"command_ee": ObsTerm(trk.command_ee, mirror=mir.ee_root_command)}
     excess_points = tuple(POINT_NAMES.index(p) for p in cfg.rewards.force_excess_points)
     rewards = {
-        "ee_impedance": Term(trk.ee_impedance_exp, weight=1.0, params={"sigma_m": 0.1}),
+        "ee_impedance": Term(trk.ee_impedance_exp, weight=1.0, params={"sigma_m": cfg.rewards.ee_impedance_sigma_m}),
         "ee_rot": Term(trk.ee_rot_exp, weight=0.0, params={"sigma_rad": 0.5}),
         "force_excess": Term(trk.force_excess, weight=-0.05, params={"safe_n": 20.0, "points": excess_points}),
         "torso_support": Term(trk.torso_support_impedance_exp, weight=0.0, params={"sigma_m": 0.15}),

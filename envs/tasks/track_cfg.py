@@ -9,6 +9,7 @@ field; value ranges are checked when the dataclasses are built (``__post_init__`
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from ceer_envs.mdp.forces import POINT_NAMES, ForceCfg
 from ceer_envs.mdp.randomization import RandomizationCfg
@@ -81,6 +82,8 @@ class TrackRewardsCfg(RewardWeights):
     """Weight of each reward term (``r = sum w_k f_k dt``; 0 switches a term off)."""
 
     ee_impedance: float = 1.0
+    ee_impedance_sigma_m: float = 0.1
+    """Width of ``ee_impedance``'s kernel, exp(-|x_ee - x_imp|^2 / sigma^2) (m)."""
     ee_rot: float = 0.0
     """The hands' orientation against the reference's (exp, sigma 0.5 rad)."""
     force_excess: float = -0.05
@@ -114,7 +117,12 @@ class TrackRewardsCfg(RewardWeights):
     fall: float = -500.0
     """Extra penalty when an episode ends by a fall, on top of ``termination``."""
 
+    PARAMETERS: ClassVar[tuple[str, ...]] = ("ee_impedance_sigma_m",)
+
     def __post_init__(self) -> None:
+        if not self.ee_impedance_sigma_m > 0:
+            raise ValueError(f"task.rewards.ee_impedance_sigma_m: {self.ee_impedance_sigma_m}; expected a positive "
+                             "kernel width (m)")
         unknown = [p for p in self.force_excess_points if p not in POINT_NAMES]
         if unknown or not self.force_excess_points:
             raise ValueError(f"task.rewards.force_excess_points: {list(self.force_excess_points)}; expected a "
