@@ -65,8 +65,9 @@ def run_saves(run: Path) -> dict[int, Path]:
 def shipped_iterations(last: int, average_saves: int, every: int) -> list[int]:
     """The saves the shipped file is the mean of: the last one (``last``) and the
     ``average_saves - 1`` multiples of ``every`` before it, oldest first. A run's saves are the
-    multiples of its save interval and its final iteration, so a run of 3,000 iterations ships
-    the mean of 2500, 2550, ..., 2950 and 2999, one of 17,251 that of 16750, ..., 17250."""
+    multiples of its save interval and its final iteration, so with 11 saves 50 apart a run of
+    3,000 iterations ships the mean of 2500, 2550, ..., 2950 and 2999, one of 17,251 that of
+    16750, ..., 17250."""
     if average_saves < 1 or every < 1:
         raise ValueError(f"ship.average_saves: {average_saves}, ship.every: {every}; expected positive counts")
     grid = [it for it in range(last - last % every, -1, -every) if it != last][: average_saves - 1]

@@ -261,7 +261,6 @@ def test_root_motion_terms_compare_the_pelvis_with_the_reference_pelvis():
     np.testing.assert_allclose(trk.root_yaw_rate_exp(env), [np.exp(-1.0), 1.0])  # sigma 0.7 rad/s
 
 
-
 def test_the_hands_kernel_width_reaches_the_reward_and_is_not_a_weight():
     """task.rewards.ee_impedance_sigma_m is ee_impedance's sigma: a hand 0.05 m from its impedance
     target scores exp(-1) at 0.05 m and exp(-0.25) at the default 0.1 m; the width is no reward
