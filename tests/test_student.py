@@ -161,7 +161,7 @@ def test_a_teacher_of_another_layout_is_refused(obs):
 
 
 STUDENT_TINY = ["stage=student", "env.num_envs=8", "env.sim_threads=1", "algo.num_steps_per_env=8",
-                "algo.save_interval=1",
+                "algo.save_interval=1", "ship.average_saves=1",  # ship the last save of a tiny run
                 "schedule=[{start:0,set:{algo:{algorithm:{imitation:true,learning_rate:0.0003}}}},{start:2,set:{}}]"]
 
 
