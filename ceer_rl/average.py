@@ -26,10 +26,16 @@ def save_paths(run: Path, first: int, last: int, every: int) -> list[Path]:
         raise ValueError(f"--first {first} --last {last} --every {every}: expected first <= last and every > 0")
     if (last - first) % every:
         raise ValueError(f"--last {last} is not --first {first} plus a multiple of --every {every}")
-    paths = [save_path(run, it) for it in range(first, last + 1, every)]
+    return existing_saves(run, range(first, last + 1, every))
+
+
+def existing_saves(run: Path, iterations, what: str = "saves") -> list[Path]:
+    """The saves ``model_<it>.pt`` of ``run`` at ``iterations``, checked to exist (``what``: how the
+    error calls them)."""
+    paths = [save_path(run, it) for it in iterations]
     missing = [p.name for p in paths if not p.exists()]
     if missing:
-        raise FileNotFoundError(f"{run}: {len(missing)} of {len(paths)} saves are missing (first: {missing[0]})")
+        raise FileNotFoundError(f"{run}: {len(missing)} of {len(paths)} {what} are missing (first: {missing[0]})")
     return paths
 
 

@@ -31,6 +31,7 @@ from importlib import metadata
 from pathlib import Path
 
 from ceer_envs.atomic import copy_atomic, write_json_atomic, write_text_atomic
+from ceer_rl.average import existing_saves
 from ceer_rl.config import load_run_config, make_env, runner_cfg
 from ceer_rl.metrics import pool_results
 from ceer_rl.rsl_adapter import (
@@ -83,12 +84,8 @@ def shipped_state(run: Path, average_saves: int, every: int) -> tuple[dict, list
     saves = run_saves(run)
     if not saves:
         raise FileNotFoundError(f"{run}: no model_<it>.pt")
-    its = shipped_iterations(max(saves), max(1, average_saves), every)
-    missing = [f"model_{it}.pt" for it in its if it not in saves]
-    if missing:
-        raise FileNotFoundError(f"{run}: {len(missing)} of the {len(its)} saves averaged by ship.average_saves "
-                                f"are missing (first: {missing[0]})")
-    paths = [saves[it] for it in its]
+    paths = existing_saves(run, shipped_iterations(max(saves), max(1, average_saves), every),
+                           "saves averaged by ship.average_saves")
     return (average_checkpoints(paths) if len(paths) > 1 else load_checkpoint(paths[0])), paths
 
 

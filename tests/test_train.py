@@ -286,6 +286,6 @@ def test_the_shipped_average_takes_the_final_save_and_the_multiples_before_it(tm
     assert [p.name for p in paths] == ["model_0.pt", "model_50.pt", "model_99.pt"]
     torch.testing.assert_close(state["actor_state_dict"]["w"], torch.full((2,), 149 / 3))
     (tmp_path / "model_50.pt").unlink()
-    with pytest.raises(FileNotFoundError, match=r"1 of the 3 saves averaged by ship.average_saves are missing "
+    with pytest.raises(FileNotFoundError, match=r"1 of 3 saves averaged by ship.average_saves are missing "
                                                 r"\(first: model_50.pt\)"):
         shipped_state(tmp_path, 3, 50)
