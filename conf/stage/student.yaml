@@ -4,10 +4,7 @@
 # own rollouts (DAgger), stage 2 fine-tunes by PPO, keeping the estimator losses. The stage is a
 # phase of the schedule, so a resumed run goes on in the stage it was in. Stage 2 pays the hands
 # more than the teacher's recipe does (ee_impedance 3.0, ee_rot 1.0 against 1.0 and 0): at the
-# teacher's weights PPO makes the hands worse (docs/experiments/2026-12-18-student-stage-2.md),
-# on a kernel half as wide (ee_impedance_sigma_m 0.05 m against the teacher's 0.1): at the student's
-# error, about 0.04 m, the 0.1 m kernel is nearly flat and PPO barely feels a centimetre
-# (docs/experiments/2026-12-21-student-sharp-hands.md).
+# teacher's weights PPO makes the hands worse (docs/experiments/2026-12-18-student-stage-2.md).
 # Stage 1 keeps the teacher's weights, for its critic's returns. The student reads the pelvis
 # accelerometer's last 25 readings (0.5 s, in proprio; the teacher's weights for them start at zero):
 # it senses a kick at the step it lands, and f_p's velocity estimate with it is a third better; at
@@ -27,7 +24,7 @@ ship:
   average_saves: 31   # the shipped file: the mean of stage 2's saves 1500, 1550, ..., 2950 and 2999
   every: 50
 task:
-  rewards: {ee_impedance: 3.0, ee_rot: 1.0, ee_impedance_sigma_m: 0.05}
+  rewards: {ee_impedance: 3.0, ee_rot: 1.0}
   observations: {imu_history: 25}
 
 schedule:
