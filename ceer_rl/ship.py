@@ -25,6 +25,7 @@ import io
 import json
 import os
 import platform
+import shlex
 import shutil
 import subprocess
 from importlib import metadata
@@ -51,6 +52,33 @@ CURVE_FIELDS = ("iteration", "wall_s", "env_steps", "mean_episode_length", "mean
 CARD_FIELDS = {"iterations": int, "train_wall_s": (int, float)}
 STUDENT_MAX_BYTES = 10_000_000
 """A shipped student's folder at most (checkpoint, ONNX file, card)."""
+
+
+RUN_CONTROL_KEYS = ("stage", "resume_from")
+"""Overrides that the card's commands give apart (``stage=``) or that say where a start went on
+from, not what the run trains (``resume_from=``)."""
+
+
+def run_overrides(run: Path) -> list[str]:
+    """The command-line overrides of the run's latest start that change what it trains, from Hydra's
+    ``RUN/.hydra/overrides.yaml`` (``ceer-train`` rewrites it, with ``config.yaml``, at every start),
+    shell-quoted: all but ``stage=``, ``resume_from=`` and Hydra's own settings. Empty when the run
+    folder has no such file (a run trained before Hydra's output folder was kept)."""
+    path = Path(run) / ".hydra" / "overrides.yaml"
+    if not path.is_file():
+        return []
+    from omegaconf import ListConfig, OmegaConf
+
+    items = OmegaConf.load(path)
+    if not isinstance(items, ListConfig) or not all(isinstance(o, str) for o in items):
+        raise ValueError(f"{path}: expected a list of override strings (Hydra's overrides.yaml)")
+    keep = []
+    for item in items:
+        key = item.lstrip("+~").split("=", 1)[0]
+        if key in RUN_CONTROL_KEYS or key.startswith("hydra"):
+            continue
+        keep.append(shlex.quote(item))
+    return keep
 
 
 def run_saves(run: Path) -> dict[int, Path]:
@@ -303,6 +331,10 @@ def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = Non
     curve, wall = learning_curve(run, iterations, steps_per_it, prior)
     results = [read_results(e) for e in evals]
     its = averaged_from(state)
+    overrides = run_overrides(run)
+    train = " ".join([f"ceer-train stage={cfg.stage.name}", *overrides])
+    go_on = " ".join([f"ceer-train stage={cfg.stage.name}",
+                      *(o for o in overrides if not o.lstrip("'+~").startswith("max_iterations="))])
     card = {
         "stage": cfg.stage.name, "iterations": iterations, "env_steps": iterations * steps_per_it,
         "train_wall_s": round(wall, 1), "shipped": dt.date.today().isoformat(),
@@ -311,9 +343,8 @@ def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = Non
         "interface": interface(cfg), "provenance": provenance(), "curve": curve,
         "pooled_eval": pooled_evaluation(results), "eval": results,
         "eval_command": eval_command or "ceer-eval tracking --policy " + str(out),
-        "reproduce": f"ceer-train stage={cfg.stage.name} && python -m ceer_rl.ship --run "
-                     f"{cfg.get('run_dir') or run} --out {out}",
-        "continue": f"ceer-train stage={cfg.stage.name} resume_from={out / 'model.pt'} max_iterations=N",
+        "reproduce": f"{train} && python -m ceer_rl.ship --run {cfg.get('run_dir') or run} --out {out}",
+        "continue": f"{go_on} resume_from={out / 'model.pt'} max_iterations=N",
     }
     if scorecard is not None:
         card["scorecard"] = read_scorecard(scorecard, out)

@@ -1,0 +1,27 @@
+"""The card's commands carry the run's own overrides (``ceer_rl.ship.run_overrides``)."""
+
+import pytest
+
+from ceer_rl.ship import run_overrides
+
+
+def _run_with(tmp_path, text):
+    (tmp_path / ".hydra").mkdir()
+    (tmp_path / ".hydra" / "overrides.yaml").write_text(text)
+    return tmp_path
+
+
+def test_the_overrides_that_change_the_training_are_kept_and_quoted(tmp_path):
+    run = _run_with(tmp_path, "- stage=student\n- seed=1\n- resume_from=checkpoints/x/model_900.pt\n"
+                              "- hydra/launcher=joblib\n- schedule=[]\n- +task.rewards.fall=2.0\n")
+    assert run_overrides(run) == ["seed=1", "'schedule=[]'", "+task.rewards.fall=2.0"]
+
+
+def test_a_run_without_hydras_folder_has_none(tmp_path):
+    assert run_overrides(tmp_path) == []
+
+
+def test_a_damaged_overrides_file_names_itself(tmp_path):
+    run = _run_with(tmp_path, "seed: 1\n")
+    with pytest.raises(ValueError, match=r"overrides.yaml: expected a list of override strings"):
+        run_overrides(run)
