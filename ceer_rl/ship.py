@@ -31,6 +31,8 @@ import subprocess
 from importlib import metadata
 from pathlib import Path
 
+from omegaconf import ListConfig, OmegaConf
+
 from ceer_envs.atomic import copy_atomic, write_json_atomic, write_text_atomic
 from ceer_rl.average import existing_saves
 from ceer_rl.config import load_run_config, make_env, runner_cfg
@@ -59,26 +61,29 @@ RUN_CONTROL_KEYS = ("stage", "resume_from")
 from, not what the run trains (``resume_from=``)."""
 
 
+def override_key(override: str) -> str:
+    """The config key a Hydra override sets (``+a.b=1`` -> ``a.b``)."""
+    return override.lstrip("+~").split("=", 1)[0]
+
+
 def run_overrides(run: Path) -> list[str]:
     """The command-line overrides of the run's latest start that change what it trains, from Hydra's
-    ``RUN/.hydra/overrides.yaml`` (``ceer-train`` rewrites it, with ``config.yaml``, at every start),
-    shell-quoted: all but ``stage=``, ``resume_from=`` and Hydra's own settings. Empty when the run
-    folder has no such file (a run trained before Hydra's output folder was kept)."""
+    ``RUN/.hydra/overrides.yaml`` (``ceer-train`` rewrites it, with ``config.yaml``, at every start):
+    all but ``stage=``, ``resume_from=`` and Hydra's own settings. Empty when the run folder has no
+    such file (a run trained before Hydra's output folder was kept)."""
     path = Path(run) / ".hydra" / "overrides.yaml"
     if not path.is_file():
         return []
-    from omegaconf import ListConfig, OmegaConf
-
     items = OmegaConf.load(path)
     if not isinstance(items, ListConfig) or not all(isinstance(o, str) for o in items):
         raise ValueError(f"{path}: expected a list of override strings (Hydra's overrides.yaml)")
-    keep = []
-    for item in items:
-        key = item.lstrip("+~").split("=", 1)[0]
-        if key in RUN_CONTROL_KEYS or key.startswith("hydra"):
-            continue
-        keep.append(shlex.quote(item))
-    return keep
+    return [o for o in items if override_key(o) not in RUN_CONTROL_KEYS and not override_key(o).startswith("hydra")]
+
+
+def train_command(stage: str, overrides: list[str], leave_out: tuple[str, ...] = ()) -> str:
+    """``ceer-train stage=STAGE OVERRIDE ...``, shell-quoted, without the overrides of the keys
+    ``leave_out``."""
+    return shlex.join(["ceer-train", f"stage={stage}", *(o for o in overrides if override_key(o) not in leave_out)])
 
 
 def run_saves(run: Path) -> dict[int, Path]:
@@ -332,9 +337,8 @@ def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = Non
     results = [read_results(e) for e in evals]
     its = averaged_from(state)
     overrides = run_overrides(run)
-    train = " ".join([f"ceer-train stage={cfg.stage.name}", *overrides])
-    go_on = " ".join([f"ceer-train stage={cfg.stage.name}",
-                      *(o for o in overrides if not o.lstrip("'+~").startswith("max_iterations="))])
+    train = train_command(cfg.stage.name, overrides)
+    go_on = train_command(cfg.stage.name, overrides, leave_out=("max_iterations",))
     card = {
         "stage": cfg.stage.name, "iterations": iterations, "env_steps": iterations * steps_per_it,
         "train_wall_s": round(wall, 1), "shipped": dt.date.today().isoformat(),

@@ -2,7 +2,7 @@
 
 import pytest
 
-from ceer_rl.ship import run_overrides
+from ceer_rl.ship import override_key, run_overrides, train_command
 
 
 def _run_with(tmp_path, text):
@@ -11,10 +11,17 @@ def _run_with(tmp_path, text):
     return tmp_path
 
 
-def test_the_overrides_that_change_the_training_are_kept_and_quoted(tmp_path):
+def test_the_overrides_that_change_the_training_are_kept(tmp_path):
     run = _run_with(tmp_path, "- stage=student\n- seed=1\n- resume_from=checkpoints/x/model_900.pt\n"
                               "- hydra/launcher=joblib\n- schedule=[]\n- +task.rewards.fall=2.0\n")
-    assert run_overrides(run) == ["seed=1", "'schedule=[]'", "+task.rewards.fall=2.0"]
+    assert run_overrides(run) == ["seed=1", "schedule=[]", "+task.rewards.fall=2.0"]
+    assert override_key("+task.rewards.fall=2.0") == "task.rewards.fall" and override_key("~seed") == "seed"
+
+
+def test_the_training_command_is_quoted_and_leaves_out_what_it_is_told():
+    overrides = ["seed=1", "schedule=[]", "max_iterations=5"]
+    assert train_command("student", overrides) == "ceer-train stage=student seed=1 'schedule=[]' max_iterations=5"
+    assert train_command("student", overrides, ("max_iterations",)) == "ceer-train stage=student seed=1 'schedule=[]'"
 
 
 def test_a_run_without_hydras_folder_has_none(tmp_path):
