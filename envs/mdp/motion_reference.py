@@ -18,13 +18,6 @@ and turns as the clip does. It is held on a leash: when the robot lags more than
 so that it is that far ahead and no farther. ``root_target_pos_w`` (N, 3; z: the reference
 height) and ``root_target_yaw`` (N,) hold it; :meth:`future_root_target` looks ahead.
 
-With ``lead_s`` or ``yaw_lead_s`` > 0 the anchor *leads* the robot's pelvis: in x, y by
-``lead_s`` times the (smoothed) difference of the reference pelvis's velocity and the robot's, in
-heading by ``yaw_lead_s`` times that of their turning rates, clamped at ``lead_max_m`` /
-``lead_max_rad`` (``lead_h``): a robot slower than its clip sees every target ahead of it, one
-that keeps up sees them on its pelvis. Unlike the root target it integrates nothing, so a lag or
-a push leaves no debt to walk off.
-
 ``playback_rate`` below 1 plays every clip slowed down: ``times_s`` (clip time) advances by that
 fraction of each step and the reference's velocities are scaled by it (:func:`slowed_frame`).
 """
@@ -104,15 +97,12 @@ class MotionReference(Component):
                  mirrored: bool = False, failure_terms: tuple[str, ...] | None = None,
                  uniform_ratio: float = DEFAULT_UNIFORM_RATIO, extra_motions: list[str] | None = None,
                  group_shares: dict[str, float] | None = None, leash_m: float = 1.0,
-                 leash_rad: float = 0.8, playback_rate: float = 1.0, lead_s: float = 0.0,
-                 yaw_lead_s: float = 0.0, lead_max_m: float = 0.3, lead_max_rad: float = 0.3) -> None:
+                 leash_rad: float = 0.8, playback_rate: float = 1.0) -> None:
         """``failure_terms``: the termination terms that count as an episode's failure for the
         adaptive bins (None: any failure termination); ``uniform_ratio``: the share of episodes
         started in a uniformly drawn bin; ``group_shares``: fixed shares of them for some clip
         folders; ``leash_m``, ``leash_rad``: the longest lag of the robot's pelvis behind the root
-        target (m, rad); ``playback_rate``: clip time per unit of simulated time (1: as recorded);
-        ``lead_s``, ``yaw_lead_s``, ``lead_max_m``, ``lead_max_rad``: the anchor's lead (module
-        docstring; 0: none)."""
+        target (m, rad); ``playback_rate``: clip time per unit of simulated time (1: as recorded)."""
         if not (leash_m > 0 and leash_rad > 0):
             raise ValueError(f"task.motion.root_leash_m, root_leash_rad: {leash_m}, {leash_rad}; expected "
                              "positive lengths (m, rad)")
@@ -120,12 +110,6 @@ class MotionReference(Component):
         if not 0 < playback_rate <= 2:
             raise ValueError(f"task.motion.playback_rate: {playback_rate}; expected a speed factor in (0, 2]")
         self.playback_rate = float(playback_rate)
-        if not (lead_s >= 0 and yaw_lead_s >= 0 and lead_max_m > 0 and lead_max_rad > 0):
-            raise ValueError(f"task.motion.anchor_lead_s, anchor_yaw_lead_s, anchor_lead_max_m, anchor_lead_max_rad: "
-                             f"{lead_s}, {yaw_lead_s}, {lead_max_m}, {lead_max_rad}; expected times >= 0 (s) and "
-                             "positive bounds (m, rad)")
-        self.lead_s, self.yaw_lead_s = float(lead_s), float(yaw_lead_s)
-        self.lead_max_m, self.lead_max_rad = float(lead_max_m), float(lead_max_rad)
         self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored, uniform_ratio,
                                     extra_motions, group_shares)
         self.failure_terms = failure_terms
@@ -145,11 +129,6 @@ class MotionReference(Component):
         self.placement = np.zeros((n, 3))
         """Each world's placement of its clip: (x, y, yaw) of the planar motion taking the clip's
         frame to the world's for the root target (zero at an episode's start)."""
-        self.velocity_gap_h = np.zeros((n, 3))
-        """Reference pelvis minus robot pelvis velocity (x, y in the robot's heading frame, m/s;
-        turning rate, rad/s), smoothed over ``LEAD_SMOOTHING_S``: what the anchor's lead scales."""
-        self.lead_h = np.zeros((n, 3))
-        """The anchor's lead over the robot's pelvis: x, y (heading frame, m) and heading (rad)."""
         self._refresh(env)
 
     # -- checkpoint state: the adaptive bins
@@ -203,8 +182,6 @@ class MotionReference(Component):
         return qpos, qvel
 
     def reset(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
-        self.velocity_gap_h[ids] = 0.0
-        self.lead_h[ids] = 0.0
         self._refresh(env, ids)  # the other worlds were refreshed by post_physics
 
     def post_physics(self, env: CeerVectorEnv) -> None:
@@ -231,8 +208,6 @@ class MotionReference(Component):
         """Reference frame and anchored targets of every world, or of worlds ``ids`` only."""
         if ids is None:
             self.frame = self._frame()
-            if self.leads:
-                self._update_lead(env)
             self.placement = leashed_placement(self.placement, self.frame.body_pos_w[:, 0],
                                                math_np.yaw_from_quat(self.frame.body_quat_w[:, 0]),
                                                env.sim.qpos[:, 0:2], math_np.yaw_from_quat(env.sim.qpos[:, 3:7]),
@@ -253,48 +228,15 @@ class MotionReference(Component):
 
     def _anchor(self, env: CeerVectorEnv, ids: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Where the body targets are anchored, (x, y) and yaw of every world or of worlds ``ids``:
-        the robot's pelvis, moved by the lead."""
-        sel = slice(None) if ids is None else ids
-        qpos = env.sim.qpos[sel]
-        yaw = math_np.yaw_from_quat(qpos[:, 3:7])
-        lead = self.lead_h[sel]
-        return qpos[:, 0:2] + planar_rotate(lead[:, 0:2], yaw), yaw + lead[:, 2]
-
-    @property
-    def leads(self) -> bool:
-        """Whether the anchor leads the pelvis at all (``lead_s`` or ``yaw_lead_s`` > 0)."""
-        return self.lead_s > 0 or self.yaw_lead_s > 0
-
-    def _update_lead(self, env: CeerVectorEnv) -> None:
-        """One step of the smoothed velocity gap, and the lead it gives (every world)."""
-        ref_yaw = math_np.yaw_from_quat(self.frame.body_quat_w[:, 0])
-        robot_yaw = math_np.yaw_from_quat(env.sim.qpos[:, 3:7])
-        gap = np.empty_like(self.velocity_gap_h)
-        gap[:, 0:2] = (planar_rotate(self.frame.body_lin_vel_w[:, 0, 0:2], -ref_yaw)
-                       - planar_rotate(env.sim.qvel[:, 0:2], -robot_yaw))
-        gap[:, 2] = self.frame.body_ang_vel_w[:, 0, 2] - env.sim.cvel[:, 1, 2]
-        self.velocity_gap_h += min(1.0, env.step_dt / LEAD_SMOOTHING_S) * (gap - self.velocity_gap_h)
-        self.lead_h = self.velocity_gap_h * np.array([self.lead_s, self.lead_s, self.yaw_lead_s])
-        norm = np.linalg.norm(self.lead_h[:, 0:2], axis=1)
-        self.lead_h[:, 0:2] *= np.minimum(1.0, self.lead_max_m / np.maximum(norm, 1e-9))[:, None]
-        self.lead_h[:, 2] = np.clip(self.lead_h[:, 2], -self.lead_max_rad, self.lead_max_rad)
+        the robot's pelvis."""
+        qpos = env.sim.qpos[slice(None) if ids is None else ids]
+        return qpos[:, 0:2], math_np.yaw_from_quat(qpos[:, 3:7])
 
     def _frame(self, ids: np.ndarray | None = None) -> MotionFrame:
         """The reference of every world, or of worlds ``ids``, at its clip time, slowed by the rate."""
         if ids is None:
             return slowed_frame(self.library.frame(self.clip_ids, self.times_s), self.playback_rate)
         return slowed_frame(self.library.frame(self.clip_ids[ids], self.times_s[ids]), self.playback_rate)
-
-
-LEAD_SMOOTHING_S = 0.2
-"""Time constant of the velocity gap's first-order smoothing (s): a gait's in-stride velocity
-swings would otherwise shake every target at the stepping rate."""
-
-
-def planar_rotate(v: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """Planar vectors (n, 2) rotated by ``yaw`` (n,) about z."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.stack((c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]), axis=1)
 
 
 def slowed_frame(fr: MotionFrame, rate: float) -> MotionFrame:
@@ -363,5 +305,4 @@ def make_motion_reference(cfg: MotionCfg):
         failure_terms=None if cfg.bin_failures is None else tuple(cfg.bin_failures),
         uniform_ratio=cfg.bin_uniform_ratio, extra_motions=cfg.extra_motions,
         group_shares=dict(cfg.bin_group_shares) or None, leash_m=cfg.root_leash_m, leash_rad=cfg.root_leash_rad,
-        playback_rate=cfg.playback_rate, lead_s=cfg.anchor_lead_s, yaw_lead_s=cfg.anchor_yaw_lead_s,
-        lead_max_m=cfg.anchor_lead_max_m, lead_max_rad=cfg.anchor_lead_max_rad)
+        playback_rate=cfg.playback_rate)

@@ -65,26 +65,16 @@ def root_target_h(env: CeerVectorEnv) -> np.ndarray:
 
 
 def anchor_pos_error_h(env: CeerVectorEnv) -> np.ndarray:
-    """Reference pelvis minus robot pelvis, heading frame (m), less the anchor's lead (which
-    :func:`anchor_lead_h` reads). Shape: (N, 3)"""
+    """Reference pelvis minus robot pelvis, heading frame (m). Shape: (N, 3)"""
     m = env.components["motion"]
-    err = state.to_heading(env, m.body_pos_target_w[:, 0] - state.root_pos_w(env))
-    err[:, 0:2] -= m.lead_h[:, 0:2]
-    return err
+    return state.to_heading(env, m.body_pos_target_w[:, 0] - state.root_pos_w(env))
 
 
 def anchor_rot_error(env: CeerVectorEnv) -> np.ndarray:
-    """Rotation vector of robot pelvis^-1 * reference pelvis (rad), less the anchor's heading lead.
-    Shape: (N, 3)"""
+    """Rotation vector of robot pelvis^-1 * reference pelvis (rad). Shape: (N, 3)"""
     m = env.components["motion"]
-    target = math_np.quat_mul(math_np.quat_from_yaw(-m.lead_h[:, 2]), m.body_quat_target_w[:, 0])
-    return math_np.quat_to_rotvec(math_np.quat_mul(math_np.quat_conj(state.root_quat_w(env)), target))
-
-
-def anchor_lead_h(env: CeerVectorEnv) -> np.ndarray:
-    """The anchor's lead over the robot's pelvis (``task.motion.anchor_lead_s``): x, y in the heading
-    frame (m) and heading (rad). Shape: (N, 3)"""
-    return env.components["motion"].lead_h.copy()
+    return math_np.quat_to_rotvec(math_np.quat_mul(math_np.quat_conj(state.root_quat_w(env)),
+                                                   m.body_quat_target_w[:, 0]))
 
 
 def external_force_h(env: CeerVectorEnv) -> np.ndarray:

@@ -35,8 +35,6 @@ def make_track_cfg(cfg: TrackTaskCfg | None = None) -> EnvCfg:
         ref_joints["ref_root_lin_vel"] = ObsTerm(trk.ref_root_lin_vel_h, mirror=mir.vectors)
         ref_joints["ref_root_ang_vel"] = ObsTerm(trk.ref_root_ang_vel_h, mirror=mir.pseudovectors)
         ref_joints["root_target"] = ObsTerm(trk.root_target_h, mirror=mir.planar_pose)
-    if mo.anchor_lead_s > 0 or mo.anchor_yaw_lead_s > 0:  # how far the targets lead, after the joints (a checkpoint without it widens)
-        ref_joints["anchor_lead"] = ObsTerm(trk.anchor_lead_h, mirror=mir.planar_pose)
     points = mir.point_vectors(POINT_NAMES)
     privileged = {
         "external_force": ObsTerm(trk.external_force_h, scale=1.0 / 30.0, mirror=points),

@@ -65,26 +65,7 @@ class MotionCfg:
     curriculum for travel; evaluation plays the clips as recorded unless asked
     (``ceer-eval tracking --playback-rate``)."""
 
-    anchor_lead_s: float = 0.0
-    """The body targets' anchor leads the robot's pelvis by this time (s) times the smoothed gap
-    between the reference pelvis's horizontal velocity and the robot's (heading frame): a robot
-    slower than its clip sees every target ahead. 0: the targets sit on the pelvis in x, y (the
-    shipped teacher)."""
-    anchor_yaw_lead_s: float = 0.0
-    """The same in heading: the anchor's heading leads the robot's by this time (s) times the
-    smoothed gap between the reference pelvis's turning rate and the robot's. 0: none (the shipped
-    teacher)."""
-    anchor_lead_max_m: float = 0.3
-    """The longest horizontal lead (m)."""
-    anchor_lead_max_rad: float = 0.3
-    """The largest heading lead (rad)."""
-
     def __post_init__(self) -> None:
-        if not (self.anchor_lead_s >= 0 and self.anchor_yaw_lead_s >= 0 and self.anchor_lead_max_m > 0
-                and self.anchor_lead_max_rad > 0):
-            raise ValueError("task.motion.anchor_lead_s, anchor_yaw_lead_s, anchor_lead_max_m, anchor_lead_max_rad: "
-                             f"{self.anchor_lead_s}, {self.anchor_yaw_lead_s}, {self.anchor_lead_max_m}, "
-                             f"{self.anchor_lead_max_rad}; expected times >= 0 (s) and positive bounds (m, rad)")
         if not 0.0 <= self.bin_uniform_ratio <= 1.0:
             raise ValueError(f"task.motion.bin_uniform_ratio: {self.bin_uniform_ratio}; expected a share in [0, 1]")
         if not (self.root_leash_m > 0 and self.root_leash_rad > 0):
