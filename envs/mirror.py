@@ -79,11 +79,6 @@ def planar_pose(width: int) -> Mirror:
     return np.arange(width), np.tile(np.array([1.0, -1.0, -1.0]), k)
 
 
-def headings(width: int) -> Mirror:
-    """Headings and turning angles about z (rad): negated each."""
-    return np.arange(width), -np.ones(width)
-
-
 def point_vectors(points: Sequence[str]) -> MirrorSpec:
     """3-vectors of named points (``left_*`` and ``right_*`` swap), e.g. forces at both hands and the torso."""
     names = list(points)

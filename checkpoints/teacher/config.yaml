@@ -18,7 +18,6 @@ task:
     root_leash_m: 1.0
     root_leash_rad: 0.8
     playback_rate: 1.0
-    anchor_heading_lead_max_rad: 0.0
   forces:
     enabled: true
     mode_probs:

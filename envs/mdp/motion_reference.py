@@ -18,12 +18,6 @@ and turns as the clip does. It is held on a leash: when the robot lags more than
 so that it is that far ahead and no farther. ``root_target_pos_w`` (N, 3; z: the reference
 height) and ``root_target_yaw`` (N,) hold it; :meth:`future_root_target` looks ahead.
 
-With ``heading_lead_max_rad`` > 0 the anchor's *heading* is the root target's instead, held
-within that bound of the robot's (``heading_lead``, rad: the root target's heading minus the
-robot's, clamped): a robot that does not turn with its clip sees every target turned ahead of
-it, and one that is turned by a push sees them where the clip's heading is. x, y stay on the
-pelvis, so a lag leaves no travel to catch up, only a turn of at most the bound.
-
 ``playback_rate`` below 1 plays every clip slowed down: ``times_s`` (clip time) advances by that
 fraction of each step and the reference's velocities are scaled by it (:func:`slowed_frame`).
 """
@@ -103,13 +97,12 @@ class MotionReference(Component):
                  mirrored: bool = False, failure_terms: tuple[str, ...] | None = None,
                  uniform_ratio: float = DEFAULT_UNIFORM_RATIO, extra_motions: list[str] | None = None,
                  group_shares: dict[str, float] | None = None, leash_m: float = 1.0,
-                 leash_rad: float = 0.8, playback_rate: float = 1.0, heading_lead_max_rad: float = 0.0) -> None:
+                 leash_rad: float = 0.8, playback_rate: float = 1.0) -> None:
         """``failure_terms``: the termination terms that count as an episode's failure for the
         adaptive bins (None: any failure termination); ``uniform_ratio``: the share of episodes
         started in a uniformly drawn bin; ``group_shares``: fixed shares of them for some clip
         folders; ``leash_m``, ``leash_rad``: the longest lag of the robot's pelvis behind the root
-        target (m, rad); ``playback_rate``: clip time per unit of simulated time (1: as recorded);
-        ``heading_lead_max_rad``: the anchor's heading lead's bound (module docstring; 0: none)."""
+        target (m, rad); ``playback_rate``: clip time per unit of simulated time (1: as recorded)."""
         if not (leash_m > 0 and leash_rad > 0):
             raise ValueError(f"task.motion.root_leash_m, root_leash_rad: {leash_m}, {leash_rad}; expected "
                              "positive lengths (m, rad)")
@@ -117,10 +110,6 @@ class MotionReference(Component):
         if not 0 < playback_rate <= 2:
             raise ValueError(f"task.motion.playback_rate: {playback_rate}; expected a speed factor in (0, 2]")
         self.playback_rate = float(playback_rate)
-        if not (0 <= heading_lead_max_rad <= np.pi):
-            raise ValueError(f"task.motion.anchor_heading_lead_max_rad: {heading_lead_max_rad}; expected an angle "
-                             "in [0, pi] (rad; 0: the targets keep the robot's heading)")
-        self.heading_lead_max_rad = float(heading_lead_max_rad)
         self.library = load_library(motions, split, manifest, bin_s, skip_categories, mirrored, uniform_ratio,
                                     extra_motions, group_shares)
         self.failure_terms = failure_terms
@@ -140,9 +129,6 @@ class MotionReference(Component):
         self.placement = np.zeros((n, 3))
         """Each world's placement of its clip: (x, y, yaw) of the planar motion taking the clip's
         frame to the world's for the root target (zero at an episode's start)."""
-        self.heading_lead = np.zeros(n)
-        """How far the body targets' heading leads the robot's (rad; zero unless
-        ``heading_lead_max_rad`` > 0): the root target's heading minus the robot's, clamped."""
         self._refresh(env)
 
     # -- checkpoint state: the adaptive bins
@@ -242,14 +228,9 @@ class MotionReference(Component):
 
     def _anchor(self, env: CeerVectorEnv, ids: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Where the body targets are anchored, (x, y) and yaw of every world or of worlds ``ids``:
-        the robot's pelvis, its heading turned by the heading lead (which this updates)."""
-        sel = slice(None) if ids is None else ids
-        qpos = env.sim.qpos[sel]
-        yaw = math_np.yaw_from_quat(qpos[:, 3:7])
-        if self.heading_lead_max_rad > 0:
-            self.heading_lead[sel] = np.clip(math_np.wrap_angle(self.root_target_yaw[sel] - yaw),
-                                             -self.heading_lead_max_rad, self.heading_lead_max_rad)
-        return qpos[:, 0:2], yaw + self.heading_lead[sel]
+        the robot's pelvis."""
+        qpos = env.sim.qpos[slice(None) if ids is None else ids]
+        return qpos[:, 0:2], math_np.yaw_from_quat(qpos[:, 3:7])
 
     def _frame(self, ids: np.ndarray | None = None) -> MotionFrame:
         """The reference of every world, or of worlds ``ids``, at its clip time, slowed by the rate."""
@@ -324,4 +305,4 @@ def make_motion_reference(cfg: MotionCfg):
         failure_terms=None if cfg.bin_failures is None else tuple(cfg.bin_failures),
         uniform_ratio=cfg.bin_uniform_ratio, extra_motions=cfg.extra_motions,
         group_shares=dict(cfg.bin_group_shares) or None, leash_m=cfg.root_leash_m, leash_rad=cfg.root_leash_rad,
-        playback_rate=cfg.playback_rate, heading_lead_max_rad=cfg.anchor_heading_lead_max_rad)
+        playback_rate=cfg.playback_rate)

@@ -71,17 +71,10 @@ def anchor_pos_error_h(env: CeerVectorEnv) -> np.ndarray:
 
 
 def anchor_rot_error(env: CeerVectorEnv) -> np.ndarray:
-    """Rotation vector of robot pelvis^-1 * reference pelvis (rad), less the anchor's heading lead
-    (which :func:`heading_lead` reads). Shape: (N, 3)"""
+    """Rotation vector of robot pelvis^-1 * reference pelvis (rad). Shape: (N, 3)"""
     m = env.components["motion"]
-    target = math_np.quat_mul(math_np.quat_from_yaw(-m.heading_lead), m.body_quat_target_w[:, 0])
-    return math_np.quat_to_rotvec(math_np.quat_mul(math_np.quat_conj(state.root_quat_w(env)), target))
-
-
-def heading_lead(env: CeerVectorEnv) -> np.ndarray:
-    """How far the body targets' heading leads the robot's (rad; ``task.motion.anchor_heading_lead_max_rad``).
-    Shape: (N, 1)"""
-    return env.components["motion"].heading_lead[:, None].copy()
+    return math_np.quat_to_rotvec(math_np.quat_mul(math_np.quat_conj(state.root_quat_w(env)),
+                                                   m.body_quat_target_w[:, 0]))
 
 
 def external_force_h(env: CeerVectorEnv) -> np.ndarray:

@@ -35,8 +35,6 @@ def make_track_cfg(cfg: TrackTaskCfg | None = None) -> EnvCfg:
         ref_joints["ref_root_lin_vel"] = ObsTerm(trk.ref_root_lin_vel_h, mirror=mir.vectors)
         ref_joints["ref_root_ang_vel"] = ObsTerm(trk.ref_root_ang_vel_h, mirror=mir.pseudovectors)
         ref_joints["root_target"] = ObsTerm(trk.root_target_h, mirror=mir.planar_pose)
-    if mo.anchor_heading_lead_max_rad > 0:  # after the joints, as ref_root (a checkpoint without it widens)
-        ref_joints["heading_lead"] = ObsTerm(trk.heading_lead, mirror=mir.headings)
     points = mir.point_vectors(POINT_NAMES)
     privileged = {
         "external_force": ObsTerm(trk.external_force_h, scale=1.0 / 30.0, mirror=points),

@@ -8,7 +8,6 @@ field; value ranges are checked when the dataclasses are built (``__post_init__`
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -66,17 +65,7 @@ class MotionCfg:
     curriculum for travel; evaluation plays the clips as recorded unless asked
     (``ceer-eval tracking --playback-rate``)."""
 
-    anchor_heading_lead_max_rad: float = 0.0
-    """Above 0, the body targets' heading is the root target's (the clip's heading since the
-    episode's start), at most this far from the robot's (rad): a robot that does not turn with its
-    clip sees the targets turned ahead. The lead is an input (``ref_joints.heading_lead``) and the
-    anchor's rotation error leaves it out. 0: the targets keep the robot's heading (the shipped
-    teacher)."""
-
     def __post_init__(self) -> None:
-        if not 0.0 <= self.anchor_heading_lead_max_rad <= math.pi:
-            raise ValueError(f"task.motion.anchor_heading_lead_max_rad: {self.anchor_heading_lead_max_rad}; expected "
-                             "an angle in [0, pi] (rad; 0: the targets keep the robot's heading)")
         if not 0.0 <= self.bin_uniform_ratio <= 1.0:
             raise ValueError(f"task.motion.bin_uniform_ratio: {self.bin_uniform_ratio}; expected a share in [0, 1]")
         if not (self.root_leash_m > 0 and self.root_leash_rad > 0):
