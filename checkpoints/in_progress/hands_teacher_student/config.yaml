@@ -1,0 +1,204 @@
+task:
+  motion:
+    motions: null
+    extra_motions:
+    - procedural_stoop
+    - procedural_more
+    split: train
+    manifest: null
+    skip_categories:
+    - Recovery
+    mirrored: false
+    bin_s: 1.0
+    bin_uniform_ratio: 0.1
+    bin_group_shares: {}
+    bin_failures:
+    - anchor_height
+    - anchor_orientation
+    root_leash_m: 1.0
+    root_leash_rad: 0.8
+    playback_rate: 1.0
+  forces:
+    enabled: true
+    mode_probs:
+    - 0.05
+    - 0.15
+    - 0.15
+    - 0.15
+    - 0.5
+    threshold_n:
+    - 5.0
+    - 15.0
+    threshold_dist_m: 0.05
+    cap_n:
+    - 20.0
+    - 30.0
+    drift_speed_m_s:
+    - 0.02
+    - 0.15
+    on_s:
+    - 1.0
+    - 4.0
+    off_s:
+    - 0.5
+    - 3.0
+    ramp_s: 0.5
+    impedance_kp_n_m:
+    - 200.0
+    - 200.0
+    - 400.0
+  pushes:
+    speed_m_s: 0.5
+    interval_s:
+    - 4.0
+    - 8.0
+  rewards:
+    ee_impedance: 3.0
+    ee_impedance_sigma_m: 0.1
+    ee_rot: 1.0
+    force_excess: -0.05
+    force_excess_points:
+    - left_hand
+    - right_hand
+    torso_support: 4.0
+    body_pos: 1.0
+    body_rot: 1.0
+    body_lin_vel: 1.0
+    body_ang_vel: 1.0
+    root_lin_vel: 0.0
+    root_yaw_rate: 0.0
+    root_pos: 0.0
+    root_yaw: 0.0
+    anchor_pos: 0.5
+    anchor_rot: 0.5
+    joint_pos: 0.5
+    foot_contact: 0.2
+    foot_slip: -0.2
+    action_rate: -0.05
+    joint_limit: -5.0
+    torque: -1.0e-05
+    undesired_contacts: -0.1
+    alive: 0.5
+    termination: -20.0
+    fall: -500.0
+  terminations:
+    anchor_height_max_m: 0.25
+    anchor_orientation_max_gz: 0.8
+    tracking_error: true
+    foot_height_max_m: 0.25
+    ee_deviation_max_m: 0.4
+    root_lag: false
+    root_lag_max_m: 0.5
+    root_lag_max_rad: 0.6
+  randomization:
+    enabled: true
+    friction_scale:
+    - 0.5
+    - 1.25
+    mass_scale:
+    - 0.9
+    - 1.1
+    torso_com_offset_m: 0.03
+    torso_body: torso_link
+    pd_gain_scale:
+    - 0.9
+    - 1.1
+    joint_offset_rad: 0.01
+    action_delay_prob: 0.5
+    contact_timeconst_s: null
+  observations:
+    joint_pos_history: 3
+    action_history: 2
+    imu_history: 25
+    noise: true
+    ref_root: false
+  episode_length_s: 10.0
+algo:
+  num_steps_per_env: 24
+  save_interval: 50
+  check_for_nan: true
+  logger: tensorboard
+  obs_groups:
+    actor:
+    - proprio
+    - command_ee
+    critic:
+    - ref_joints
+    - proprio
+    - privileged
+  actor:
+    class_name: ceer_rl.student:EERootStudent
+    hidden_dims:
+    - 256
+    - 256
+    - 128
+    activation: elu
+    obs_normalization: true
+    distribution_cfg:
+      class_name: GaussianDistribution
+      init_std: 1.0
+      std_type: scalar
+    estimator_hidden_dims:
+    - 512
+    - 256
+    unsensed_terms: []
+  critic:
+    class_name: MLPModel
+    hidden_dims:
+    - 256
+    - 256
+    - 128
+    activation: elu
+    obs_normalization: true
+  algorithm:
+    class_name: ceer_rl.student:StudentPPO
+    num_learning_epochs: 5
+    num_mini_batches: 4
+    clip_param: 0.2
+    gamma: 0.99
+    lam: 0.95
+    value_loss_coef: 1.0
+    entropy_coef: 0.001
+    learning_rate: 1.0e-05
+    max_grad_norm: 1.0
+    schedule: fixed
+    desired_kl: 0.01
+    imitation: false
+    imitation_coef: 1.0
+    ppo_imitation_coef: 0.0
+    estimator_coef: 1.0
+env:
+  num_envs: 256
+  sim_threads: 0
+seed: 0
+max_iterations: 3000
+run_name: hands_teacher-seed0
+resume: true
+run_dir: runs/student/hands_teacher-seed0
+resume_from: null
+init_from: checkpoints/in_progress/teacher_hands/model.pt
+torch_threads: 1
+learner_threads: 0
+symmetry: false
+schedule:
+- start: 0
+  set:
+    algo:
+      algorithm:
+        imitation: true
+        learning_rate: 0.0003
+    task:
+      rewards:
+        ee_impedance: 1.0
+        ee_rot: 0.0
+- start: 1500
+  set: {}
+ship:
+  average_saves: 31
+  every: 50
+stage:
+  name: student
+  task: CEER/G1EERoot-v0
+ablation:
+  name: ours
+  teacher: checkpoints/teacher/model.pt
