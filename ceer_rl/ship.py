@@ -77,7 +77,13 @@ def run_overrides(run: Path) -> list[str]:
     items = OmegaConf.load(path)
     if not isinstance(items, ListConfig) or not all(isinstance(o, str) for o in items):
         raise ValueError(f"{path}: expected a list of override strings (Hydra's overrides.yaml)")
-    return [o for o in items if override_key(o) not in RUN_CONTROL_KEYS and not override_key(o).startswith("hydra")]
+    return [o for o in items if not is_run_control(override_key(o))]
+
+
+def is_run_control(key: str) -> bool:
+    """Whether an override of ``key`` says how a run was started, not what it trains: a key of
+    ``RUN_CONTROL_KEYS`` or one of Hydra's own (``hydra.*``)."""
+    return key in RUN_CONTROL_KEYS or key.startswith("hydra")
 
 
 def train_command(stage: str, overrides: list[str], leave_out: tuple[str, ...] = ()) -> str:
