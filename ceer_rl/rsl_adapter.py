@@ -36,7 +36,6 @@ from tensordict import TensorDict
 from ceer_envs.atomic import replacing
 from ceer_envs.mirror import action_mirror
 from ceer_envs.vector_env import CeerVectorEnv
-from ceer_rl.leg_feedback import resolve_leg_feedback
 
 CHECKPOINT_PATTERN = re.compile(r"^model_(\d+)\.pt$")
 NETWORKS = ("actor_state_dict", "critic_state_dict")
@@ -339,7 +338,7 @@ def make_runner(env: CeerVectorEnv, train_cfg: dict, log_dir: Path | None,
             raise ValueError(f"algo.obs_groups.{policy_set}: {list(groups)} reads {leaked}, which this task keeps "
                              f"from its policy; expected some of {list(allowed)}")
     with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
-        runner = CeerRunner(RslVecEnv(env), resolve_leg_feedback(resolve_unsensed_terms(train_cfg, env), env),
+        runner = CeerRunner(RslVecEnv(env), resolve_unsensed_terms(train_cfg, env),
                             log_dir=str(log_dir) if log_dir else None, device="cpu")
     if learner_threads is not None:
         runner.alg.update = _with_torch_threads(runner.alg.update, learner_threads or (os.cpu_count() or 1))
