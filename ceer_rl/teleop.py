@@ -1,7 +1,7 @@
 """Keyboard teleoperation in the EE-root space (paper IV-B): keys move the root target and the hands.
 
-The root is driven by velocities, which the command carries as the motion over its horizon
-(``ceer_envs.command``: root_x = v_x * H ...); the hands are one symmetric target, as in the
+The root is driven by velocities, which the command carries as the motion over its horizon (the
+arc they trace, ``ceer_envs.command.root_motion_from_velocity``); the hands are one symmetric target, as in the
 paper's rule for symmetric grasps: both hands share x (forward) and z (up), y (left) is mirrored,
 and each keeps its standing orientation. Hand positions are in the root target's heading frame.
 
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ceer_envs.command import COLUMNS, ROOT_HORIZON_S
+from ceer_envs.command import COLUMNS, root_motion_from_velocity
 
 STEP_M_S = 0.1
 STEP_RAD_S = 0.1
@@ -98,8 +98,8 @@ class KeyboardTeleop:
     def command(self) -> np.ndarray:
         """The EE-root command (16,) of the current state."""
         out = self.standing.copy()
-        out[0:4] = (self.vx * ROOT_HORIZON_S, self.vy * ROOT_HORIZON_S, self.standing[2] + self.pelvis_offset,
-                    self.wz * ROOT_HORIZON_S)
+        dx, dy, dyaw = root_motion_from_velocity(np.array([[self.vx, self.vy]]), np.array([self.wz]))[0]
+        out[0:4] = (dx, dy, self.standing[2] + self.pelvis_offset, dyaw)
         out[4:7] = (self.hand_x, self.hand_half_width, self.hand_z)
         out[10:13] = (self.hand_x, -self.hand_half_width, self.hand_z)
         return out

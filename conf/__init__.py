@@ -9,7 +9,8 @@ from hydra.core.config_store import ConfigStore
 
 from ceer_envs.registry import TASKS
 
-TASK_OPTIONS = {"g1_stand": "CEER/G1Stand-v0", "g1_track": "CEER/G1Track-v0", "g1_ee_root": "CEER/G1EERoot-v0"}
+TASK_OPTIONS = {"g1_stand": "CEER/G1Stand-v0", "g1_track": "CEER/G1Track-v0", "g1_ee_root": "CEER/G1EERoot-v0",
+               "g1_walk": "CEER/G1Walk-v0"}
 """Options of the ``task`` config group and the task id whose settings each one holds."""
 
 

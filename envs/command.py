@@ -105,6 +105,45 @@ def root_motion_h(root_pos_w: np.ndarray, root_quat_w: np.ndarray, future_pos_w:
     return out
 
 
+def root_motion_from_velocity(lin_vel_h: np.ndarray, yaw_rate: np.ndarray,
+                              horizon_s: float = ROOT_HORIZON_S) -> np.ndarray:
+    """The root motion over ``horizon_s`` of a pelvis that holds a heading-frame velocity
+    (vx, vy in m/s, ``lin_vel_h`` (N, 2)) and a turning rate (rad/s, ``yaw_rate`` (N,)): the exact
+    arc, in the heading frame it starts in. What a joystick's (vx, vy, wz) becomes as a command's
+    root part: x = (sin(wT) vx - (1 - cos wT) vy) / w, y = ((1 - cos wT) vx + sin(wT) vy) / w,
+    yaw = wT (the straight line vT at w = 0). Returns (N, 3): (dx, dy, dyaw), yaw wrapped."""
+    v, w = np.asarray(lin_vel_h, dtype=np.float64), np.asarray(yaw_rate, dtype=np.float64)
+    a, b = _arc_coefficients(w, horizon_s)
+    out = np.empty((v.shape[0], 3))
+    out[:, 0] = a * v[:, 0] - b * v[:, 1]
+    out[:, 1] = b * v[:, 0] + a * v[:, 1]
+    out[:, 2] = math_np.wrap_angle(w * horizon_s)
+    return out
+
+
+def velocity_from_root_motion(root_motion: np.ndarray, horizon_s: float = ROOT_HORIZON_S
+                              ) -> tuple[np.ndarray, np.ndarray]:
+    """The inverse of :func:`root_motion_from_velocity`: the constant heading-frame velocity (N, 2)
+    and turning rate (N,) whose arc over ``horizon_s`` is ``root_motion`` (N, 3); turns of more
+    than half a circle per horizon are read wrapped."""
+    m = np.asarray(root_motion, dtype=np.float64)
+    w = m[:, 2] / horizon_s
+    a, b = _arc_coefficients(w, horizon_s)
+    det = a * a + b * b
+    v = np.stack(((a * m[:, 0] + b * m[:, 1]) / det, (a * m[:, 1] - b * m[:, 0]) / det), axis=1)
+    return v, w
+
+
+def _arc_coefficients(w: np.ndarray, horizon_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """sin(wT) / w and (1 - cos wT) / w, with their limits T and w T^2 / 2 near w = 0."""
+    wt = w * horizon_s
+    small = np.abs(wt) < 1e-6
+    safe = np.where(small, 1.0, w)
+    a = np.where(small, horizon_s * (1.0 - wt**2 / 6.0), np.sin(wt) / safe)
+    b = np.where(small, w * horizon_s**2 / 2.0, (1.0 - np.cos(wt)) / safe)
+    return a, b
+
+
 def ee_root_command(
     root_pos_w: np.ndarray,
     root_quat_w: np.ndarray,

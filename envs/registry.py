@@ -12,6 +12,7 @@ from ceer_envs.env_cfg import EnvCfg, dataclass_from_dict
 from ceer_envs.tasks.stand import StandTaskCfg, make_stand_cfg
 from ceer_envs.tasks.track import make_track_cfg
 from ceer_envs.tasks.track_cfg import TrackTaskCfg
+from ceer_envs.tasks.walk import WalkTaskCfg, make_walk_cfg
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,9 @@ TASKS: dict[str, TaskSpec] = {
     "CEER/G1EERoot-v0": TaskSpec(make_track_cfg, TrackTaskCfg, actor_groups=("proprio", "command_ee"),
                                  summary="the student: the teacher's simulation, references and forces; the "
                                          "policy reads only proprioception and the 16-D EE-root command"),
+    "CEER/G1Walk-v0": TaskSpec(make_walk_cfg, WalkTaskCfg, actor_groups=("proprio", "command_ee"),
+                               summary="the walker: walk and turn at sampled velocities given as EE-root "
+                                       "commands, from the student's proprioception"),
 }
 """Every registered task id, the factory of its env config and its settings class."""
 

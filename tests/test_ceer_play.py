@@ -29,8 +29,10 @@ def test_keys_drive_the_root_by_velocity_and_the_hands_symmetrically():
     np.testing.assert_allclose(c[13:16], STANDING[13:16])
     for key in "wwAq":
         assert t.press(key)
-    c = t.command()  # 0.2 m/s forward, 0.1 m/s left, 0.1 rad/s left over the 1 s horizon
-    np.testing.assert_allclose(c[[col("root_x"), col("root_y"), col("root_yaw")]], [0.2, 0.1, 0.1])
+    c = t.command()  # 0.2 m/s forward, 0.1 m/s left, 0.1 rad/s left: the arc over the 1 s horizon,
+    # x = 0.2 sin(0.1)/0.1 - 0.1 (1 - cos 0.1)/0.1, y = 0.2 (1 - cos 0.1)/0.1 + 0.1 sin(0.1)/0.1
+    np.testing.assert_allclose(c[[col("root_x"), col("root_y"), col("root_yaw")]], [0.194671, 0.109825, 0.1],
+                               atol=1e-6)
     for key in "IJJUR":
         t.press(key)
     c = t.command()

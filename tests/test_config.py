@@ -63,7 +63,7 @@ def test_every_config_composes(group, option):
     assert isinstance(task_of(cfg), TASKS[cfg.stage.task].settings)  # the typed settings of the stage's task
 
 
-@pytest.mark.parametrize("stage, option", [("stand", "g1_stand"), ("teacher", "g1_track"),
+@pytest.mark.parametrize("stage, option", [("stand", "g1_stand"), ("teacher", "g1_track"), ("walker", "g1_walk"),
                                            ("student", "g1_ee_root")])
 def test_each_stage_selects_its_typed_task(stage, option):
     cfg = _compose([f"stage={stage}"])

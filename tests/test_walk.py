@@ -1,0 +1,158 @@
+"""The walking task ``CEER/G1Walk-v0``: velocity commands as EE-root commands, the stepping terms."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ceer_envs import math_np
+from ceer_envs.command import commands_from_clip, root_motion_from_velocity, velocity_from_root_motion
+from ceer_envs.mdp import locomotion as loco
+from ceer_envs.mdp import velocity_command as vcmd
+from ceer_envs.motion import G1Kinematics
+from ceer_envs.registry import make_vec_env
+from ceer_envs.tasks.walk import WalkTaskCfg
+
+WALK = "CEER/G1Walk-v0"
+
+
+def test_root_motion_of_a_velocity_is_its_arc():
+    v = np.array([[0.5, 0.0], [1.0, 0.0], [0.0, 0.4], [0.3, -0.2]])
+    w = np.array([0.0, math.pi / 2, math.pi / 2, 1e-9])
+    m = root_motion_from_velocity(v, w)
+    # straight: v T; a quarter turn at 1 m/s: the quarter circle of radius 2/pi, ending at (2/pi, 2/pi)
+    np.testing.assert_allclose(m[0], [0.5, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(m[1], [2 / math.pi, 2 / math.pi, math.pi / 2], atol=1e-12)
+    # sideways at 0.4 m/s while turning a quarter: y = 0.4 sin(pi/2)/(pi/2), x = -0.4 (1 - cos(pi/2))/(pi/2)
+    np.testing.assert_allclose(m[2], [-0.8 / math.pi, 0.8 / math.pi, math.pi / 2], atol=1e-12)
+    np.testing.assert_allclose(m[3], [0.3, -0.2, 1e-9], atol=1e-9)
+
+
+def test_velocity_from_root_motion_inverts_it():
+    rng = np.random.default_rng(0)
+    v, w = rng.uniform(-1, 1, (50, 2)), rng.uniform(-2.5, 2.5, 50)
+    v_back, w_back = velocity_from_root_motion(root_motion_from_velocity(v, w))
+    np.testing.assert_allclose(v_back, v, atol=1e-12)
+    np.testing.assert_allclose(w_back, w, atol=1e-12)
+
+
+def test_a_clip_on_an_arc_commands_its_velocity():
+    """A pelvis that travels at a constant heading-frame velocity and turning rate: the clip's
+    commands (``commands_from_clip``) and the walker's (the velocity's arc) are the same numbers."""
+    fps, frames, vel, rate = 50.0, 120, np.array([0.6, 0.15]), 0.7
+    t = np.arange(frames) / fps
+    yaw = 0.3 + rate * t
+    a = np.where(t > 0, np.sin(rate * t) / rate, 0.0)
+    b = np.where(t > 0, (1 - np.cos(rate * t)) / rate, 0.0)
+    dx, dy = a * vel[0] - b * vel[1], b * vel[0] + a * vel[1]  # in the first frame's heading
+    c, s = math.cos(0.3), math.sin(0.3)
+    root = np.stack([1.0 + c * dx - s * dy, -2.0 + s * dx + c * dy, np.full(frames, 0.75)], axis=1)
+    kin = G1Kinematics.shared()
+    joints = np.zeros((frames, 29))
+    clip = kin.clip_from_root_and_joints(fps, root, math_np.quat_from_yaw(yaw), joints, name="arc")
+    cmd = commands_from_clip(clip, kin)
+    expect = root_motion_from_velocity(vel[None], np.array([rate]))[0]
+    np.testing.assert_allclose(cmd[: frames - 50][:, [0, 1, 3]], np.tile(expect, (frames - 50, 1)), atol=1e-9)
+
+
+def test_drawn_commands_keep_to_their_ranges_and_the_standing_share():
+    cfg = vcmd.VelocityCommandCfg(lin_vel_x_m_s=(0.2, 0.8), lin_vel_y_m_s=(-0.1, 0.1), yaw_rate_rad_s=(-0.5, 0.5),
+                                  standing_share=0.25)
+    v = vcmd.draw_velocities(np.random.default_rng(0), 20000, cfg)
+    still = ~np.any(v != 0, axis=1)
+    assert still.mean() == pytest.approx(0.25, abs=0.015)
+    moving = v[~still]
+    assert moving[:, 0].min() >= 0.2 and moving[:, 0].max() <= 0.8
+    assert np.abs(moving[:, 1]).max() <= 0.1 and np.abs(moving[:, 2]).max() <= 0.5
+    # below min_speed on both, a draw stands still
+    slow = vcmd.draw_velocities(np.random.default_rng(1), 1000, vcmd.VelocityCommandCfg(
+        lin_vel_x_m_s=(-0.05, 0.05), lin_vel_y_m_s=(0.0, 0.0), yaw_rate_rad_s=(-0.05, 0.05), standing_share=0.0))
+    assert not slow.any()
+
+
+@pytest.mark.parametrize("field, value, words", [
+    ("lin_vel_x_m_s", (1.0, -1.0), "task.command.lin_vel_x_m_s"),
+    ("standing_share", 1.5, "task.command.standing_share"),
+    ("resample_s", (0.0, 1.0), "task.command.resample_s"),
+])
+def test_bad_command_settings_are_named(field, value, words):
+    with pytest.raises(ValueError, match=words.replace(".", r"\.")):
+        vcmd.VelocityCommandCfg(**{field: value})
+
+
+def test_feet_contact_timers():
+    env = make_vec_env(WALK, num_envs=1, seed=0, nthread=1)
+    feet = loco.FeetContact(env)
+    dt = 0.02
+    for contact in ([True, True], [True, False], [True, False], [False, True], [True, True]):
+        feet.update(np.array([contact]), dt)
+    # the left foot: down, down, down, up (0.02 s), down again (0.02 s); the right: down, up 0.04 s, down 0.04 s
+    np.testing.assert_allclose(feet.air_s, [[0.0, 0.0]])
+    np.testing.assert_allclose(feet.contact_s, [[0.02, 0.04]])
+    assert np.all(feet.stand_height_m > 0) and abs(feet.stand_height_m[0] - feet.stand_height_m[1]) < 1e-9
+
+
+def test_command_ee_is_the_velocity_arc_with_the_standing_hands():
+    env = make_vec_env(WALK, num_envs=3, seed=0, nthread=1)
+    comp = env.components[vcmd.VELOCITY_COMMAND]
+    comp.velocity[:] = [[0.5, 0.0, 0.0], [1.0, 0.0, math.pi / 2], [0.0, 0.0, 0.0]]
+    cmd = vcmd.command_ee(env)
+    np.testing.assert_allclose(cmd[:, [0, 1, 3]], [[0.5, 0, 0], [2 / math.pi, 2 / math.pi, math.pi / 2], [0, 0, 0]],
+                               atol=1e-12)
+    # the standing command's height and hands: those of a standing clip's commands
+    from ceer_rl.eval import standing_clip
+
+    standing = commands_from_clip(standing_clip(np.full(3, env.stand_qpos[2]), "stand"))[0]
+    np.testing.assert_allclose(cmd[:, 2], standing[2], atol=1e-9)
+    np.testing.assert_allclose(cmd[:, 4:], np.tile(standing[4:], (3, 1)), atol=1e-6)
+
+
+def test_commands_are_redrawn_on_their_timer():
+    env = make_vec_env(WALK, num_envs=8, seed=0, nthread=1, task={"command": {"resample_s": [0.1, 0.1],
+                                                                             "standing_share": 0.0}})
+    comp = env.components[vcmd.VELOCITY_COMMAND]
+    before = comp.velocity.copy()
+    for _ in range(4):  # 0.08 s: not yet
+        env.step_inplace(np.zeros((8, 29), np.float32))
+    alive = env.episode_length > 0
+    np.testing.assert_array_equal(comp.velocity[alive], before[alive])
+    for _ in range(2):  # 0.12 s: redrawn
+        env.step_inplace(np.zeros((8, 29), np.float32))
+    assert np.all(comp.velocity != before)
+
+
+def test_velocity_tracking_and_stepping_rewards():
+    env = make_vec_env(WALK, num_envs=2, seed=0, nthread=1, task={"pushes": {"speed_m_s": 0.0}})
+    comp, feet = env.components[vcmd.VELOCITY_COMMAND], env.components[loco.FEET]
+    yaw = math_np.yaw_from_quat(env.sim.qpos[:, 3:7])
+    comp.velocity[:] = [[0.4, 0.1, 0.3], [0.0, 0.0, 0.0]]
+    # world 0 moves exactly as commanded (its heading frame's velocity turned to the world), world 1 is off by
+    # 0.5 m/s forward and 0.5 rad/s of turning
+    v_w = np.stack([np.cos(yaw) * np.array([0.4, 0.5]) - np.sin(yaw) * np.array([0.1, 0.0]),
+                    np.sin(yaw) * np.array([0.4, 0.5]) + np.cos(yaw) * np.array([0.1, 0.0])], axis=1)
+    env.sim.qvel[:, 0:2] = v_w
+    env.sim.qvel[:, 3:6] = 0.0
+    env.sim.qvel[:, 5] = [0.3, 0.5]  # the pelvis upright: body z is world z
+    env.sim.refresh(np.arange(2))
+    np.testing.assert_allclose(loco.lin_vel_track_exp(env, sigma_m_s=0.5), [1.0, math.exp(-1.0)], atol=1e-9)
+    np.testing.assert_allclose(loco.yaw_rate_track_exp(env, sigma_rad_s=0.5), [1.0, math.exp(-1.0)], atol=1e-6)
+    # single support for 0.3 s on the left while the right swings 0.3 s: paid 0.3 (capped at 0.4), if moving
+    feet.contact[:] = [[True, False], [True, False]]
+    feet.contact_s[:] = [[0.5, 0.0], [0.5, 0.0]]
+    feet.air_s[:] = [[0.0, 0.3], [0.0, 0.3]]
+    np.testing.assert_allclose(loco.feet_air_time_biped(env, threshold_s=0.4), [0.3, 0.0])
+    np.testing.assert_allclose(loco.still_feet_air(env), [0.0, 1.0])
+    feet.contact[:] = True
+    np.testing.assert_allclose(loco.feet_air_time_biped(env), [0.0, 0.0])  # double support pays nothing
+    assert np.all(loco.feet_flight(env) == 0.0)
+
+
+def test_walk_settings_compose_and_reach_the_env():
+    cfg = WalkTaskCfg()
+    assert cfg.observations.imu_history == 25  # the student's proprio
+    env = make_vec_env(WALK, num_envs=2, seed=0, nthread=1, task={"rewards": {"feet_air_time": 0.0}})
+    assert "feet_air_time" not in env.rewards.terms
+    student = make_vec_env("CEER/G1EERoot-v0", num_envs=1, seed=0, nthread=1,
+                           task={"observations": {"imu_history": 25}})
+    assert env.observation_layout()["proprio"] == student.observation_layout()["proprio"]
+    assert env.observation_layout()["command_ee"][0]["width"] == 16
