@@ -44,8 +44,9 @@ with what pushed the robot in the 1.5 s before it (peak spring force per point, 
 ``fall_causes`` counts them by cause and ``falls_pelvis`` by whether the pelvis sank below the
 reference's height or stayed above a reference that went down.
 ``--commands``: EE-root command files (``ceer_envs.command``; ``ceer-motions commands CLIP`` writes
-one) played to a student, each from a standing start; its hands are judged against the file's
-targets, its root against the file's root part, and a fall against the file's pelvis height.
+one) played to a student or a walker (``stage=walker``, in the student's task), each from a standing
+start; its hands are judged against the file's targets, its root against the file's root part, and a
+fall against the file's pelvis height.
 ``--video DIR``: an MP4 of each episode (or of the first ``--video-episodes``), rendered offscreen
 with the commanded hand targets, the impedance targets and the spring forces drawn, beside its
 trajectory file; ``--plots DIR``: a PNG of each episode (``ceer_rl.media``).
@@ -61,7 +62,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf, open_dict
 
 from ceer_envs.atomic import write_json_atomic
 from ceer_envs.command import (
@@ -75,13 +76,17 @@ from ceer_envs.mdp.motion_reference import default_manifest
 from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
 from ceer_envs.tasks import track_eval as te
 from ceer_envs.tasks.track_eval import hand_rot_errors_rad
-from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of
+from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of, to_dict
 from ceer_rl.media import EpisodeMedia, MediaRequest, write_media
 from ceer_rl.metrics import EpisodeTrace, markdown_table, summarize_by_clip
 from ceer_rl.rsl_adapter import latest_checkpoint, load_policy
 from ceer_rl.student import ESTIMATOR_INPUTS
 
 TRACKING_TASKS = ("CEER/G1Track-v0", "CEER/G1EERoot-v0")
+COMMAND_TASKS = ("CEER/G1Walk-v0",)
+"""Tasks without clips whose policies read only ``proprio`` and ``command_ee`` (the walker): they are
+evaluated in the student's task, ``STUDENT_TASK``, with their own ``proprio`` settings."""
+STUDENT_TASK = "CEER/G1EERoot-v0"
 ROOT_COMMAND = [COLUMNS.index(c) for c in ("root_x", "root_y", "root_yaw")]
 """The command's root motion (``ceer_envs.command``): what root tracking is measured against."""
 PUSH_MODES = te.PUSH_MODES
@@ -112,10 +117,23 @@ def load_tracking_run(policy: Path) -> tuple[Path, DictConfig]:
     """(checkpoint, run config) of a policy of the tracking task."""
     ckpt, config_path = resolve_policy(policy)
     cfg = load_run_config(config_path)
+    if cfg.stage.task in COMMAND_TASKS:
+        return ckpt, in_student_task(cfg)
     if cfg.stage.task not in TRACKING_TASKS:
         raise ValueError(f"{config_path}: stage.task is {cfg.stage.task}; `ceer-eval` needs one of "
-                         f"{', '.join(TRACKING_TASKS)}")
+                         f"{', '.join(TRACKING_TASKS + COMMAND_TASKS)}")
     return ckpt, cfg
+
+
+def in_student_task(cfg: DictConfig) -> DictConfig:
+    """The run config of a ``COMMAND_TASKS`` policy moved to ``STUDENT_TASK``: its default settings
+    but for the run's own observation settings, so that ``proprio`` and ``command_ee`` are laid out
+    as the policy read them in training (both tasks build ``proprio`` with ``proprio_group``)."""
+    out = cfg.copy()
+    with open_dict(out):
+        out.stage.task = STUDENT_TASK
+        out.task = OmegaConf.create({"observations": to_dict(cfg.task)["observations"]})
+    return out
 
 
 def make_eval_env(cfg: DictConfig, motions: list[Path], pushes: str, num_envs: int, seed: int,

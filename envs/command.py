@@ -10,8 +10,10 @@ Order of the 16 numbers (``COLUMNS``):
   motion over the next ``ROOT_HORIZON_S`` (1 s), in the robot's current heading frame
   (yaw-only rotation of the pelvis): where the pelvis should be, and how much it should have
   turned, one horizon from now. It is velocity-like (m and rad per second, averaged over the
-  horizon): what a joystick, a VR rig or a waypoint tracker gives. ``root_z`` (m): the
-  absolute pelvis height of the target now.
+  horizon): what a joystick, a VR rig or a waypoint tracker gives; a heading-frame velocity
+  (vx, vy) and turning rate held over the horizon give the arc :func:`root_motion_from_velocity`
+  (the keyboard's and the walker's commands), and :func:`velocity_from_root_motion` reads the
+  velocity back. ``root_z`` (m): the absolute pelvis height of the target now.
 * each hand: position (m) and orientation as a rotation vector (rad) in the heading frame of
   the root target now (origin at the target pelvis, yaw-only rotation).
 

@@ -156,3 +156,31 @@ def test_walk_settings_compose_and_reach_the_env():
                            task={"observations": {"imu_history": 25}})
     assert env.observation_layout()["proprio"] == student.observation_layout()["proprio"]
     assert env.observation_layout()["command_ee"][0]["width"] == 16
+
+
+def test_a_walker_plays_a_command_file_in_the_students_task(tmp_path):
+    """``stage=walker`` trains; ``ceer-eval tracking --commands`` plays a file to its policy in
+    ``CEER/G1EERoot-v0`` and measures the root against the file's root part."""
+    import subprocess
+    import sys
+
+    from ceer_envs.command import write_command_csv
+    from ceer_rl.eval import evaluate_tracking, load_tracking_run
+
+    run = tmp_path / "walker"
+    train = [sys.executable, "-m", "ceer_rl.train", "stage=walker", f"run_dir={run}", "max_iterations=1",
+             "env.num_envs=4", "env.sim_threads=1", "algo.num_steps_per_env=4", "algo.actor.hidden_dims=[16]",
+             "algo.critic.hidden_dims=[16]"]
+    proc = subprocess.run(train, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    ckpt, cfg = load_tracking_run(run)
+    assert ckpt.name == "model_0.pt" and cfg.stage.task == "CEER/G1EERoot-v0"
+    assert cfg.task.observations.imu_history == 25
+    env = make_vec_env(WALK, num_envs=1, seed=0, nthread=1)
+    rows = np.tile(env.components[vcmd.VELOCITY_COMMAND].standing_command, (60, 1))
+    rows[:, 0] = 0.3  # 0.3 m/s forward
+    csv = write_command_csv(tmp_path / "forward.csv", np.arange(60) / 50.0, rows)
+    result = evaluate_tracking(run, commands=[csv], pushes="off", episodes=1, num_envs=1)
+    assert result["episodes"] == 1 and result["commands"] == [str(csv)]
+    # one iteration does not walk (it falls within a second or two): the episode ran on the walker's policy
+    assert result["frames"] > 0 and result["policy"] == str(ckpt) and "root_disp_err_m" in result
