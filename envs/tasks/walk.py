@@ -62,8 +62,10 @@ class WalkRewardsCfg(RewardWeights):
     torque: float = -1.0e-5
     joint_limit: float = -5.0
     undesired_contacts: float = -1.0
-    alive: float = 0.5
-    termination: float = -20.0
+    alive: float = 2.0
+    """Paid per second alive: above the regularisers' cost of a clumsy start, so that living pays."""
+    termination: float = -200.0
+    """Like every term, paid times the policy step (0.02 s): a fall costs 4, two seconds alive."""
 
 
 @dataclass
@@ -112,8 +114,8 @@ def make_walk_cfg(cfg: WalkTaskCfg | None = None) -> EnvCfg:
         "torque": Term(rew.torque_l2, weight=-1e-5),
         "joint_limit": Term(rew.joint_limit_l1, weight=-5.0),
         "undesired_contacts": Term(trk.undesired_contacts, weight=-1.0),
-        "alive": Term(rew.alive, weight=0.5),
-        "termination": Term(rew.terminated, weight=-20.0),
+        "alive": Term(rew.alive, weight=2.0),
+        "termination": Term(rew.terminated, weight=-200.0),
     }
     rewards = with_weights(rewards, cfg.rewards.weights(), where="task.rewards")
     terminations = {
