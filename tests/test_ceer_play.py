@@ -41,7 +41,8 @@ def test_keys_drive_the_root_by_velocity_and_the_hands_symmetrically():
     assert c[col("root_z")] == pytest.approx(0.77)
     for _ in range(20):
         t.press("W")
-    assert t.command()[col("root_x")] == pytest.approx(0.6)  # the speed limit
+    assert t.vx == pytest.approx(0.6)  # the speed limit, still turning at 0.1 rad/s and stepping left at 0.1 m/s:
+    assert t.command()[col("root_x")] == pytest.approx(0.6 * 0.998334 - 0.1 * 0.049958, abs=1e-6)
     t.press("SPACE")
     np.testing.assert_allclose(t.command()[[0, 1, 3]], 0.0)
     t.press("H")

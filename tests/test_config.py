@@ -36,7 +36,8 @@ def _tiny_teacher(*motions):
 
 def test_there_are_configs():
     assert {g for g, _ in GROUP_OPTIONS} >= {"stage", "algo", "ablation", "experiment"}
-    assert set(TASK_OPTIONS) == {"g1_stand", "g1_track", "g1_ee_root"}  # the typed `task` group (ConfigStore, not yaml)
+    # the typed `task` group (ConfigStore, not yaml)
+    assert set(TASK_OPTIONS) == {"g1_stand", "g1_track", "g1_ee_root", "g1_walk"}
     assert not (CONF / "reward").exists() and not (CONF / "env").exists()  # both are `task` now
     cfg = _compose()
     assert set(cfg.env) == {"num_envs", "sim_threads"}
