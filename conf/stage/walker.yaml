@@ -12,3 +12,15 @@ stage:
   task: CEER/G1Walk-v0
 run_name: seed${seed}
 max_iterations: 6000
+
+# The commands widen as it learns: the config's ranges (task.command, the task's defaults: vx in
+# [-1.6, 1.2] m/s, turning in [-1.2, 1.2] rad/s) are the last phase's.
+schedule:
+  - start: 0
+    set:
+      task: {command: {lin_vel_x_m_s: [-0.5, 1.0], yaw_rate_rad_s: [-1.0, 1.0]}}
+  - start: 2000
+    set:
+      task: {command: {lin_vel_x_m_s: [-1.0, 1.2]}}
+  - start: 3500
+    set: {}
