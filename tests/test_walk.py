@@ -74,6 +74,8 @@ def test_drawn_commands_keep_to_their_ranges_and_the_standing_share():
     ("lin_vel_x_m_s", (1.0, -1.0), "task.command.lin_vel_x_m_s"),
     ("standing_share", 1.5, "task.command.standing_share"),
     ("resample_s", (0.0, 1.0), "task.command.resample_s"),
+    ("hand_offset_m", -0.1, "task.command.hand_offset_m"),
+    ("root_z_m", (0.8, 0.7), "task.command.root_z_m"),
 ])
 def test_bad_command_settings_are_named(field, value, words):
     with pytest.raises(ValueError, match=words.replace(".", r"\.")):
@@ -92,19 +94,27 @@ def test_feet_contact_timers():
     assert np.all(feet.stand_height_m > 0) and abs(feet.stand_height_m[0] - feet.stand_height_m[1]) < 1e-9
 
 
-def test_command_ee_is_the_velocity_arc_with_the_standing_hands():
-    env = make_vec_env(WALK, num_envs=3, seed=0, nthread=1)
+def test_command_ee_is_the_velocity_arc_with_drawn_height_and_hands():
+    env = make_vec_env(WALK, num_envs=400, seed=0, nthread=1)
     comp = env.components[vcmd.VELOCITY_COMMAND]
-    comp.velocity[:] = [[0.5, 0.0, 0.0], [1.0, 0.0, math.pi / 2], [0.0, 0.0, 0.0]]
     cmd = vcmd.command_ee(env)
-    np.testing.assert_allclose(cmd[:, [0, 1, 3]], [[0.5, 0, 0], [2 / math.pi, 2 / math.pi, math.pi / 2], [0, 0, 0]],
-                               atol=1e-12)
-    # the standing command's height and hands: those of a standing clip's commands
+    np.testing.assert_allclose(cmd[:, 2], comp.root_z_m)
+    np.testing.assert_allclose(cmd[:, 4:], comp.hands)
+    assert comp.root_z_m.min() >= 0.72 and comp.root_z_m.max() <= 0.79
+    # the hands: the standing command's (a standing clip's commands) moved by at most 0.3 m and 0.6 rad per axis
     from ceer_rl.eval import standing_clip
 
     standing = commands_from_clip(standing_clip(np.full(3, env.stand_qpos[2]), "stand"))[0]
-    np.testing.assert_allclose(cmd[:, 2], standing[2], atol=1e-9)
-    np.testing.assert_allclose(cmd[:, 4:], np.tile(standing[4:], (3, 1)), atol=1e-6)
+    np.testing.assert_allclose(comp.standing_command, standing, atol=1e-6)
+    off = cmd[:, 4:] - standing[4:]
+    bound = np.tile([0.3, 0.3, 0.3, 0.6, 0.6, 0.6], 2)
+    assert np.all(np.abs(off) <= bound + 1e-6) and np.all(off.std(axis=0) > 0.5 * bound / np.sqrt(3))
+    comp.velocity[:3] = [[0.5, 0.0, 0.0], [1.0, 0.0, math.pi / 2], [0.0, 0.0, 0.0]]
+    np.testing.assert_allclose(vcmd.command_ee(env)[:3][:, [0, 1, 3]],
+                               [[0.5, 0, 0], [2 / math.pi, 2 / math.pi, math.pi / 2], [0, 0, 0]], atol=1e-12)
+    # the height is paid against the command's
+    comp.root_z_m[:2] = env.sim.qpos[:2, 2] + np.array([0.0, 0.1])
+    np.testing.assert_allclose(loco.commanded_height_l2(env)[:2], [0.0, 0.01], atol=1e-12)
 
 
 def test_commands_are_redrawn_on_their_timer():

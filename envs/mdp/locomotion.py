@@ -97,9 +97,9 @@ def flat_orientation_l2(env: CeerVectorEnv) -> np.ndarray:
     return np.sum(math_np.projected_gravity(state.root_quat_w(env))[:, 0:2] ** 2, axis=1)
 
 
-def root_height_l2(env: CeerVectorEnv, target_m: float) -> np.ndarray:
-    """(pelvis height - target)^2 (m^2)."""
-    return (state.root_pos_w(env)[:, 2] - target_m) ** 2
+def commanded_height_l2(env: CeerVectorEnv) -> np.ndarray:
+    """(pelvis height - the command's root_z)^2 (m^2)."""
+    return (state.root_pos_w(env)[:, 2] - velocity_command_of(env).root_z_m) ** 2
 
 
 def feet_air_time_biped(env: CeerVectorEnv, threshold_s: float = 0.4) -> np.ndarray:

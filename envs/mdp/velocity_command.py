@@ -4,8 +4,11 @@ Each world holds a velocity (vx, vy in m/s, heading frame) and a turning rate (r
 every reset and again every U(``resample_s``) seconds; a share of the draws stands still. The
 ``command_ee`` it gives the policy (:func:`command_ee`) is the 16-D EE-root command of
 ``ceer_envs.command``: the root part is the arc the velocity traces over the command's horizon
-(``root_motion_from_velocity``), the root height is the standing one and the hands are the
-standing pose's, so a walker and the student read one command format.
+(``root_motion_from_velocity``), the root height is drawn with it (the walker holds it) and the
+hands are the standing pose's moved by a random offset, drawn with it too. Nothing pays the hands:
+they vary so that a walker learns to ignore them, as it must when a student's command file or a
+teleoperator moves them (an input that never varied in training is out of range for its
+observation normaliser the first time it does).
 """
 
 from __future__ import annotations
@@ -26,6 +29,8 @@ if TYPE_CHECKING:
 
 VELOCITY_COMMAND = "velocity_command"
 """The component's name in a task's ``components``."""
+HAND_COLUMNS = np.arange(4, 16)
+"""The hands' columns of the EE-root command (``ceer_envs.command.COLUMNS``)."""
 
 
 @dataclass
@@ -43,9 +48,15 @@ class VelocityCommandCfg:
     """A draw whose speed (m/s) and turning rate (rad/s) are both below this stands still instead."""
     resample_s: tuple[float, float] = (4.0, 8.0)
     """A new command every U(low, high) seconds."""
+    root_z_m: tuple[float, float] = (0.72, 0.79)
+    """The commanded pelvis height (m; standing: 0.757)."""
+    hand_offset_m: float = 0.3
+    """Each hand's commanded position: the standing one plus U(+-this) per axis (m, heading frame)."""
+    hand_rotation_rad: float = 0.6
+    """Each hand's commanded orientation: the standing one's rotation vector plus U(+-this) per axis."""
 
     def __post_init__(self) -> None:
-        for name in ("lin_vel_x_m_s", "lin_vel_y_m_s", "yaw_rate_rad_s", "resample_s"):
+        for name in ("lin_vel_x_m_s", "lin_vel_y_m_s", "yaw_rate_rad_s", "resample_s", "root_z_m"):
             lo, hi = (float(v) for v in getattr(self, name))
             if not lo <= hi:
                 raise ValueError(f"task.command.{name}: {[lo, hi]}; expected a range [low, high] with low <= high")
@@ -54,19 +65,26 @@ class VelocityCommandCfg:
             raise ValueError(f"task.command.resample_s: {list(self.resample_s)}; expected positive seconds")
         if not 0.0 <= self.standing_share <= 1.0:
             raise ValueError(f"task.command.standing_share: {self.standing_share}; expected a share in [0, 1]")
-        if self.min_speed < 0:
-            raise ValueError(f"task.command.min_speed: {self.min_speed}; expected >= 0")
+        for name in ("min_speed", "hand_offset_m", "hand_rotation_rad"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"task.command.{name}: {getattr(self, name)}; expected >= 0")
+        if self.root_z_m[0] <= 0:
+            raise ValueError(f"task.command.root_z_m: {list(self.root_z_m)}; expected positive heights (m)")
 
 
 class VelocityCommand(Component):
     """The walking command of every world (``velocity``: (N, 3) = vx, vy in the heading frame, m/s,
-    and the turning rate, rad/s) and the standing EE-root command its ``command_ee`` starts from."""
+    and the turning rate, rad/s; ``root_z_m`` (N,) the pelvis height; ``hands`` (N, 12) the hands'
+    columns of the command) and the standing EE-root command the hands are drawn around."""
 
     def __init__(self, env: CeerVectorEnv, cfg: VelocityCommandCfg) -> None:
         self.cfg = cfg
-        self.velocity = np.zeros((env.num_envs, 3))
-        self.timer_s = np.zeros(env.num_envs)
+        n = env.num_envs
         self.standing_command = standing_command(env.model, env.stand_qpos)
+        self.velocity = np.zeros((n, 3))
+        self.root_z_m = np.full(n, self.standing_command[2])
+        self.hands = np.tile(self.standing_command[HAND_COLUMNS], (n, 1))
+        self.timer_s = np.zeros(n)
 
     def reset(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
         self._draw(env, ids)
@@ -78,19 +96,25 @@ class VelocityCommand(Component):
             self._draw(env, due)
 
     def _draw(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
-        self.velocity[ids] = draw_velocities(env.rng, len(ids), self.cfg)
-        self.timer_s[ids] = env.rng.uniform(*self.cfg.resample_s, len(ids))
+        n, cfg = len(ids), self.cfg
+        self.velocity[ids] = draw_velocities(env.rng, n, cfg)
+        self.root_z_m[ids] = env.rng.uniform(*cfg.root_z_m, n)
+        offsets = np.tile(np.r_[np.full(3, cfg.hand_offset_m), np.full(3, cfg.hand_rotation_rad)], 2)
+        self.hands[ids] = self.standing_command[HAND_COLUMNS] + env.rng.uniform(-1.0, 1.0, (n, 12)) * offsets
+        self.timer_s[ids] = env.rng.uniform(*cfg.resample_s, n)
 
     def moving(self) -> np.ndarray:
         """Worlds whose command is not to stand still. Shape: (N,)"""
         return np.any(self.velocity != 0.0, axis=1)
 
     def command_ee(self) -> np.ndarray:
-        """The EE-root commands (N, 16) of the worlds' velocities (see the module docstring)."""
-        out = np.repeat(self.standing_command[None], len(self.velocity), axis=0)
+        """The EE-root commands (N, 16) of the worlds' draws (see the module docstring)."""
+        out = np.empty((len(self.velocity), 16))
         motion = root_motion_from_velocity(self.velocity[:, 0:2], self.velocity[:, 2])
         out[:, 0:2] = motion[:, 0:2]
+        out[:, 2] = self.root_z_m
         out[:, 3] = motion[:, 2]
+        out[:, HAND_COLUMNS] = self.hands
         return out
 
     def log(self, env: CeerVectorEnv) -> dict[str, float]:
@@ -134,6 +158,11 @@ def velocity_command_of(env: CeerVectorEnv) -> VelocityCommand:
 def command_ee(env: CeerVectorEnv) -> np.ndarray:
     """``command_ee`` of a walking task: the sampled velocity as an EE-root command. Shape: (N, 16)"""
     return velocity_command_of(env).command_ee()
+
+
+def commanded_height_m(env: CeerVectorEnv) -> np.ndarray:
+    """The commanded pelvis height (m). Shape: (N,)"""
+    return velocity_command_of(env).root_z_m
 
 
 def commanded_velocity(env: CeerVectorEnv) -> np.ndarray:

@@ -4,8 +4,8 @@ A from-scratch locomotion task in the student's format: the policy reads ``propr
 student's own layout, the accelerometer included) and ``command_ee``, whose root part is the arc
 of the commanded velocity over the command's horizon (``ceer_envs.mdp.velocity_command``); the
 critic also reads ``privileged``. Rewards in the legged-gym style: velocity and turning-rate
-tracking, long alternating steps, an upright pelvis at the standing height, the arms and waist at
-the default pose, and the usual regularisers. Pelvis kicks and the tracking task's domain
+tracking, long alternating steps, an upright pelvis at the commanded height, the arms and waist at
+the default pose, and the usual regularisers; the command's hands are drawn but not paid. Pelvis kicks and the tracking task's domain
 randomisation disturb it.
 """
 
@@ -27,8 +27,6 @@ from ceer_envs.tasks.common import ObservationsCfg, PushCfg, RewardWeights, prop
 from ceer_envs.terms import ObsTerm, Term, TerminationTerm, with_weights
 from ceer_robots.g1 import CollisionSet, G1Options
 
-WALK_ROOT_HEIGHT_M = 0.75
-"""The pelvis height the walker holds (m): the standing keyframe's, 0.757 m, to the centimetre."""
 UPPER_BODY_JOINTS = (
     "waist_yaw_joint", "waist_roll_joint", "waist_pitch_joint",
     "left_shoulder_pitch_joint", "left_shoulder_roll_joint", "left_shoulder_yaw_joint", "left_elbow_joint",
@@ -105,7 +103,7 @@ def make_walk_cfg(cfg: WalkTaskCfg | None = None) -> EnvCfg:
         "lin_vel_z": Term(loco.lin_vel_z_l2, weight=-2.0),
         "ang_vel_xy": Term(loco.ang_vel_xy_l2, weight=-0.05),
         "orientation": Term(loco.flat_orientation_l2, weight=-2.0),
-        "root_height": Term(loco.root_height_l2, weight=-10.0, params={"target_m": WALK_ROOT_HEIGHT_M}),
+        "root_height": Term(loco.commanded_height_l2, weight=-10.0),
         "upper_body": Term(loco.joint_deviation_l1, weight=-0.1, params={"joints": UPPER_BODY_JOINTS}),
         "hip_splay": Term(loco.joint_deviation_l1, weight=-0.2, params={"joints": HIP_SPLAY_JOINTS}),
         "stand_still": Term(loco.stand_still_l1, weight=-0.2),
