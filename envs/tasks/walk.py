@@ -5,8 +5,8 @@ student's own layout, the accelerometer included) and ``command_ee``, whose root
 of the commanded velocity over the command's horizon (``ceer_envs.mdp.velocity_command``); the
 critic also reads ``privileged``. Rewards in the legged-gym style: velocity and turning-rate
 tracking, long alternating steps, an upright pelvis at the commanded height, the arms and waist at
-the default pose, and the usual regularisers; the command's hands are drawn but not paid. Pelvis kicks and the tracking task's domain
-randomisation disturb it.
+the default pose, and the usual regularisers; the command's hands are drawn but not paid. Pelvis
+kicks and the tracking task's domain randomisation disturb it.
 """
 
 from __future__ import annotations
