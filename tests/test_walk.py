@@ -170,7 +170,8 @@ def test_walk_settings_compose_and_reach_the_env():
 
 def test_a_walker_plays_a_command_file_in_the_students_task(tmp_path):
     """``stage=walker`` trains; ``ceer-eval tracking --commands`` plays a file to its policy in
-    ``CEER/G1EERoot-v0`` and measures the root against the file's root part."""
+    ``CEER/G1EERoot-v0`` and measures the root against the file's root part; ``ceer-play
+    --keyboard`` drives it."""
     import subprocess
     import sys
 
@@ -194,3 +195,12 @@ def test_a_walker_plays_a_command_file_in_the_students_task(tmp_path):
     assert result["episodes"] == 1 and result["commands"] == [str(csv)]
     # one iteration does not walk (it falls within a second or two): the episode ran on the walker's policy
     assert result["frames"] > 0 and result["policy"] == str(ckpt) and "root_disp_err_m" in result
+    # the keyboard drives it too (ceer-play, headless): W is 0.1 m/s forward
+    from ceer_envs.command import COLUMNS, read_command_csv
+    from ceer_rl.play import main as play_main
+
+    record = tmp_path / "keys.csv"
+    assert play_main(["--policy", str(run), "--keyboard", "--headless", "--steps", "20", "--keys", "0:W",
+                      "--record", str(record)]) == 0
+    _, keys = read_command_csv(record)
+    np.testing.assert_allclose(keys[:, COLUMNS.index("root_x")], 0.1, atol=1e-9)
