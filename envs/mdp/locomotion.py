@@ -7,6 +7,7 @@ in the air or on the ground). Frames: ``_h`` the robot's heading frame.
 
 from __future__ import annotations
 
+import functools
 from typing import TYPE_CHECKING
 
 import mujoco
@@ -15,7 +16,7 @@ import numpy as np
 from ceer_envs import math_np
 from ceer_envs.env_cfg import Component
 from ceer_envs.mdp import state
-from ceer_envs.mdp.tracking import FEET_BODIES, foot_contact_force_z
+from ceer_envs.mdp.tracking import FEET_BODIES, _ids, foot_contact_force_z
 from ceer_envs.mdp.velocity_command import velocity_command_of
 from ceer_robots.g1 import JOINT_NAMES
 
@@ -57,10 +58,7 @@ class FeetContact(Component):
         self.contact = contact.copy()
 
 
-def make_feet_contact():
-    return FeetContact
-
-
+@functools.cache
 def _joint_ids(names: tuple[str, ...]) -> np.ndarray:
     unknown = [n for n in names if n not in JOINT_NAMES]
     if unknown:
@@ -72,8 +70,7 @@ def _joint_ids(names: tuple[str, ...]) -> np.ndarray:
 def lin_vel_track_exp(env: CeerVectorEnv, sigma_m_s: float = 0.5) -> np.ndarray:
     """exp(-|v_xy - v_cmd|^2 / sigma^2): the pelvis's horizontal velocity in the heading frame
     against the commanded one."""
-    v = state.to_heading(env, state.root_lin_vel_w(env))[:, 0:2]
-    return np.exp(-np.sum((v - velocity_command_of(env).velocity[:, 0:2]) ** 2, axis=1) / sigma_m_s**2)
+    return np.exp(-np.sum(_lin_vel_error_h(env) ** 2, axis=1) / sigma_m_s**2)
 
 
 def yaw_rate_track_exp(env: CeerVectorEnv, sigma_rad_s: float = 0.5) -> np.ndarray:
@@ -128,7 +125,7 @@ def feet_swing_height_l2(env: CeerVectorEnv, height_m: float = 0.08) -> np.ndarr
     """Squared shortfall (m^2) of the swinging feet's clearance below ``height_m``, summed over the
     feet in the air; a foot's clearance is its body's height above its standing height."""
     feet = env.components[FEET]
-    z = state.body_pos_w(env)[:, _body_ids(env, FEET_BODIES), 2] - feet.stand_height_m
+    z = state.body_pos_w(env)[:, _ids(env, FEET_BODIES), 2] - feet.stand_height_m
     return np.sum(np.clip(height_m - z, 0.0, None) ** 2 * ~feet.contact, axis=1)
 
 
@@ -144,15 +141,15 @@ def stand_still_l1(env: CeerVectorEnv) -> np.ndarray:
     return err * ~velocity_command_of(env).moving()
 
 
-def _body_ids(env: CeerVectorEnv, names: tuple[str, ...]) -> np.ndarray:
-    return np.array([env.model.body(n).id - 1 for n in names])
+def _lin_vel_error_h(env: CeerVectorEnv) -> np.ndarray:
+    """The pelvis's horizontal velocity minus the commanded one, heading frame (m/s). Shape: (N, 2)"""
+    return state.to_heading(env, state.root_lin_vel_w(env))[:, 0:2] - velocity_command_of(env).velocity[:, 0:2]
 
 
 # ------------------------------------------------------------------------ metrics
 def lin_vel_error_m_s(env: CeerVectorEnv) -> np.ndarray:
     """|v_xy - v_cmd| (m/s, heading frame)."""
-    v = state.to_heading(env, state.root_lin_vel_w(env))[:, 0:2]
-    return np.linalg.norm(v - velocity_command_of(env).velocity[:, 0:2], axis=1)
+    return np.linalg.norm(_lin_vel_error_h(env), axis=1)
 
 
 def yaw_rate_error_rad_s(env: CeerVectorEnv) -> np.ndarray:

@@ -160,11 +160,6 @@ def command_ee(env: CeerVectorEnv) -> np.ndarray:
     return velocity_command_of(env).command_ee()
 
 
-def commanded_height_m(env: CeerVectorEnv) -> np.ndarray:
-    """The commanded pelvis height (m). Shape: (N,)"""
-    return velocity_command_of(env).root_z_m
-
-
 def commanded_velocity(env: CeerVectorEnv) -> np.ndarray:
     """The commanded (vx, vy, yaw rate) (heading frame; m/s, rad/s): for the critic. Shape: (N, 3)"""
     return velocity_command_of(env).velocity.copy()

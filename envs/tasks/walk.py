@@ -123,7 +123,7 @@ def make_walk_cfg(cfg: WalkTaskCfg | None = None) -> EnvCfg:
     }
     metrics = {"lin_vel_error_m_s": Term(loco.lin_vel_error_m_s),
                "yaw_rate_error_rad_s": Term(loco.yaw_rate_error_rad_s)}
-    components = {vcmd.VELOCITY_COMMAND: vcmd.make_velocity_command(cfg.command), loco.FEET: loco.make_feet_contact()}
+    components = {vcmd.VELOCITY_COMMAND: vcmd.make_velocity_command(cfg.command), loco.FEET: loco.FeetContact}
     if cfg.randomization.enabled:
         components["randomization"] = make_randomization(cfg.randomization)
     components.update(proprio_components(cfg.observations))  # last: its reset reads the state the others set
