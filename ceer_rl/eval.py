@@ -7,6 +7,8 @@
                                                           (command files played to a student)
   ceer-eval tracking ... [--video DIR [--video-episodes N]] [--plots DIR]   (MP4s and PNGs of the episodes)
   ceer-eval tracking ... --playback-rate R               (the clips slowed down, as a curriculum phase's)
+  ceer-eval tracking --policy STUDENT --commands FILE.csv... --walker WALKER ...
+                                                          (the student gated with a walker: ceer_rl.gate)
   ceer-eval tracking --policy STUDENT ... --true-groups privileged [ref_joints]
                                                           (its policy on the true groups)
   ceer-eval table1 --runs RUN... [--split held_out | --motions PATH...] [--episodes N] [--out DIR]
@@ -77,6 +79,7 @@ from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
 from ceer_envs.tasks import track_eval as te
 from ceer_envs.tasks.track_eval import hand_rot_errors_rad
 from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of, to_dict
+from ceer_rl.gate import GatedPolicy, require_same_proprio
 from ceer_rl.media import EpisodeMedia, MediaRequest, write_media
 from ceer_rl.metrics import EpisodeTrace, markdown_table, summarize_by_clip
 from ceer_rl.rsl_adapter import latest_checkpoint, load_policy
@@ -204,13 +207,17 @@ def require_student(ckpt: Path, cfg: DictConfig, what: str) -> None:
 def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: str = "default",
                       episodes: int = 20, seed: int = 0, num_envs: int = 16,
                       commands: list[Path] | None = None, media: MediaRequest | None = None,
-                      true_groups: tuple[str, ...] = (), playback_rate: float = 1.0) -> dict:
+                      true_groups: tuple[str, ...] = (), playback_rate: float = 1.0,
+                      walker: Path | None = None) -> dict:
     """Play ``motions`` (their reference's commands) or ``commands`` (command files, to a policy
     that reads only ``proprio`` and ``command_ee``) through the policy; see the module docstring.
     ``true_groups``: a student's estimated groups its policy reads true (``--true-groups``);
-    ``playback_rate``: the clips' speed (``--playback-rate``; clips only)."""
+    ``playback_rate``: the clips' speed (``--playback-rate``; clips only); ``walker``: a walker run
+    the policy hands the commands' travel to (``--walker``, ``ceer_rl.gate``; commands only)."""
     if (motions is None) == (commands is None):
         raise ValueError("evaluate_tracking: give either motions or commands")
+    if walker is not None and commands is None:
+        raise ValueError(f"--walker {walker}: the gate reads EE-root commands; give --commands files")
     if commands is None:
         result = _evaluate(policy, list(motions), pushes, episodes, seed, num_envs, None, media, true_groups,
                            playback_rate)
@@ -228,21 +235,44 @@ def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: s
     with tempfile.TemporaryDirectory(prefix="ceer-commands-") as tmp:
         rows = command_clips(list(commands), Path(tmp))
         result = _evaluate(policy, sorted(Path(tmp).glob("*.npz")), pushes, episodes, seed, num_envs, rows, media,
-                           true_groups)
+                           true_groups, walker=walker)
     result["motions"], result["commands"] = [], [str(c) for c in commands]
     return result
 
 
+def load_walker_run(walker: Path, student: tuple[Path, DictConfig]) -> tuple[Path, DictConfig]:
+    """(checkpoint, run config in the student's task) of the walker a gate hands travel to; refuses a
+    policy that is not a walker or whose ``proprio`` differs from the student's."""
+    ckpt, config_path = resolve_policy(walker)
+    if load_run_config(config_path).stage.task not in COMMAND_TASKS:
+        raise ValueError(f"--walker {walker}: {config_path} is a {load_run_config(config_path).stage.task} run; "
+                         f"expected a walker ({', '.join(COMMAND_TASKS)}, `ceer-train stage=walker`)")
+    run = load_tracking_run(walker)
+    require_same_proprio(student, run)
+    return run
+
+
+def load_controller(ckpt: Path, cfg: DictConfig, env, true_groups: tuple[str, ...] = (),
+                    walker: Path | None = None):
+    """The policy of ``ckpt``, or with ``walker`` the command gate of it and the walker
+    (``ceer_rl.gate.GatedPolicy``)."""
+    act = load_policy(ckpt, env, runner_cfg(cfg), tuple(true_groups))
+    if walker is None:
+        return act
+    w_ckpt, w_cfg = load_walker_run(walker, (ckpt, cfg))
+    return GatedPolicy(act, load_policy(w_ckpt, env, runner_cfg(w_cfg)))
+
+
 def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, seed: int, num_envs: int,
               command_rows: dict[str, np.ndarray] | None, media: MediaRequest | None = None,
-              true_groups: tuple[str, ...] = (), playback_rate: float = 1.0) -> dict:
+              true_groups: tuple[str, ...] = (), playback_rate: float = 1.0, walker: Path | None = None) -> dict:
     ckpt, cfg = load_tracking_run(policy)
     n = max(1, min(num_envs, episodes))
     env = make_eval_env(cfg, motions, pushes, n, seed, playback_rate)
     names = te.clip_names(env)
     te.play_clips(env, [i % len(names) for i in range(episodes)])
     env.reset(seed=seed)
-    act = load_policy(ckpt, env, runner_cfg(cfg), tuple(true_groups))
+    act = load_controller(ckpt, cfg, env, tuple(true_groups), walker)
 
     traces = [EpisodeTrace(clip=names[i % len(names)], dt=env.step_dt) for i in range(episodes)]
     recorded = [EpisodeMedia() for _ in range(episodes)] if media else None
@@ -300,6 +330,8 @@ def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, see
                    "motions": [str(m) for m in motions]})
     if true_groups:
         result["true_groups"] = list(true_groups)
+    if isinstance(act, GatedPolicy):
+        result["walker"], result["walker_rate"] = str(walker), round(act.walker_rate, 4)
     if made is not None:
         result["media"] = made
     return result
@@ -341,6 +373,9 @@ def main(argv: list[str] | None = None) -> int:
                    help="with --video: only the first N episodes (default: every one)")
     p.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write a PNG of every episode here")
     p.add_argument("--true-groups", nargs="+", default=[], metavar="GROUP", choices=TRUE_GROUPS, help=TRUE_GROUPS_HELP)
+    p.add_argument("--walker", type=Path, default=None, metavar="RUN",
+                   help="with --commands: a walker run (stage=walker) the student hands the commands' travel to "
+                        "(the command gate, ceer_rl.gate)")
     t1 = sub.add_parser("table1", help="the paper's Table I for runs (ablations), with and without pushes")
     t1.add_argument("--runs", type=Path, nargs="+", required=True, help="run folders or checkpoint folders")
     t1_clips = t1.add_mutually_exclusive_group()
@@ -459,7 +494,7 @@ def main(argv: list[str] | None = None) -> int:
             media = MediaRequest(args.video, args.plots, args.video_episodes)
         return evaluate_tracking(args.policy, motions, args.pushes, args.episodes, args.seed, args.num_envs,
                                  commands=args.commands, media=media, true_groups=tuple(args.true_groups),
-                                 playback_rate=args.playback_rate)
+                                 playback_rate=args.playback_rate, walker=args.walker)
 
     return _report(compute,
                    markdown_table, args.out / "results.json")

@@ -2,13 +2,15 @@
 
   ceer-play --policy PATH (--motions CLIP | --commands FILE.csv | --keyboard)
             [--pushes off|default|springs|kicks] [--seed S] [--record FILE.csv]
-            [--headless --steps N] [--keys "STEP:KEY,..."]
+            [--headless --steps N] [--keys "STEP:KEY,..."] [--walker WALKER]
 
 ``--motions``: a teacher or a student tracks the clip (its reference's commands), again from the
 start whenever it ends or the robot falls. ``--commands``: a command file drives a student, from a
 standing start. ``--keyboard``: the keys drive a student (``ceer_rl.teleop``: W/A/S/D/Q/E walk and
 turn, I/K, J/L, U/O move both hands, x and z shared, y mirrored; R/F the pelvis; SPACE stops; H
-homes); press them in the viewer window. The viewer draws the commanded hand targets (blue), the
+homes); press them in the viewer window. ``--walker RUN`` (with ``--commands`` or ``--keyboard``):
+the student hands the command's travel to a walker (``stage=walker``) through the command gate
+(``ceer_rl.gate``). The viewer draws the commanded hand targets (blue), the
 impedance targets (green) and the spring forces (red arrows). The simulation is the evaluation's
 (``ceer-eval tracking``), paced to real time.
 
@@ -40,17 +42,16 @@ from ceer_envs.command import commands_from_clip, hand_targets_w, write_command_
 from ceer_envs.motion import load_motion, save_motion
 from ceer_envs.render import ARROW_M_PER_N, draw_markers
 from ceer_envs.tasks import track_eval as te
-from ceer_rl.config import runner_cfg
 from ceer_rl.eval import (
     COMMAND_PUSHES,
     command_clips,
+    load_controller,
     load_tracking_run,
     make_eval_env,
     require_student,
     standing_clip,
     standing_height_m,
 )
-from ceer_rl.rsl_adapter import load_policy
 from ceer_rl.teleop import GLFW_KEYS, KeyboardTeleop, parse_key_script
 
 KEYBOARD_CLIP_S = 3600.0
@@ -82,10 +83,13 @@ class KeyQueue:
 
 def play(policy: Path, motions: Path | None = None, commands: Path | None = None, keyboard: bool = False,
          pushes: str = "off", seed: int = 0, headless: bool = False, steps: int | None = None,
-         keys: str = "", record: Path | None = None) -> dict:
-    """Run the policy (see the module docstring); returns what happened: steps, episode starts, falls."""
+         keys: str = "", record: Path | None = None, walker: Path | None = None) -> dict:
+    """Run the policy (see the module docstring); returns what happened: steps, episode starts, falls.
+    ``walker``: a walker run the student hands the commands' travel to (``ceer_rl.gate``)."""
     if sum(x is not None and x is not False for x in (motions, commands, keyboard)) != 1:
         raise ValueError("ceer-play: give one of --motions, --commands, --keyboard")
+    if walker is not None and motions is not None:
+        raise ValueError(f"ceer-play --walker {walker}: the gate reads EE-root commands; use --commands or --keyboard")
     if not headless and sys.platform.startswith("linux") and not os.environ.get("DISPLAY") \
             and not os.environ.get("WAYLAND_DISPLAY"):
         raise ValueError("ceer-play: no display (DISPLAY is unset) for the viewer; pass --headless --steps N")
@@ -95,6 +99,8 @@ def play(policy: Path, motions: Path | None = None, commands: Path | None = None
     if script and not keyboard:
         raise ValueError("ceer-play: --keys needs --keyboard")
     if Path(policy).suffix == ".onnx":
+        if walker is not None:
+            raise ValueError("ceer-play --walker: a gate of checkpoints (give the student's run, not an ONNX file)")
         return _play_onnx(Path(policy), motions, commands, keyboard, pushes, seed, headless, steps,
                           KeyQueue(script), record)
     ckpt, cfg = load_tracking_run(policy)
@@ -120,7 +126,7 @@ def play(policy: Path, motions: Path | None = None, commands: Path | None = None
         env = make_eval_env(cfg, [clip_path], pushes, 1, seed)
         te.play_clips(env, [0] * 100_000)
         env.reset(seed=seed)
-        act = load_policy(ckpt, env, runner_cfg(cfg))
+        act = load_controller(ckpt, cfg, env, walker=walker)
         if steps is None and headless:  # the clip once (a command file: its rows)
             steps = len(rows) - 1 if rows is not None else int(round(load_motion(clip_path).duration_s / env.step_dt))
         return _run(env, act, rows, teleop, KeyQueue(script), headless, steps, record)
@@ -274,6 +280,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--headless", action="store_true", help="no viewer window (runs --steps steps)")
     parser.add_argument("--steps", type=int, default=None, help="policy steps to run (default: the clip's or file's)")
     parser.add_argument("--keys", default="", help='scripted keys for --keyboard: "0:W,10:I,25:SPACE"')
+    parser.add_argument("--walker", type=Path, default=None, metavar="RUN",
+                        help="with --commands or --keyboard: a walker run (stage=walker) the student hands travel to")
     parser.add_argument("--record", type=Path, default=None, help="write the commands sent to this CSV")
     args = parser.parse_args(argv)
     import torch
@@ -281,7 +289,7 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     try:
         out = play(args.policy, args.motions, args.commands, args.keyboard, args.pushes, args.seed, args.headless,
-                   args.steps, args.keys, args.record)
+                   args.steps, args.keys, args.record, args.walker)
     except (FileNotFoundError, ValueError, KeyError) as exc:
         print(f"ceer-play: error: {exc}", file=sys.stderr)
         return 1

@@ -1,6 +1,7 @@
 """The walking task ``CEER/G1Walk-v0``: velocity commands as EE-root commands, the stepping terms."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -171,7 +172,7 @@ def test_walk_settings_compose_and_reach_the_env():
 def test_a_walker_plays_a_command_file_in_the_students_task(tmp_path):
     """``stage=walker`` trains; ``ceer-eval tracking --commands`` plays a file to its policy in
     ``CEER/G1EERoot-v0`` and measures the root against the file's root part; ``ceer-play
-    --keyboard`` drives it."""
+    --keyboard`` drives it; ``--walker`` gates it with the shipped student (``ceer_rl.gate``)."""
     import subprocess
     import sys
 
@@ -204,3 +205,20 @@ def test_a_walker_plays_a_command_file_in_the_students_task(tmp_path):
                       "--record", str(record)]) == 0
     _, keys = read_command_csv(record)
     np.testing.assert_allclose(keys[:, COLUMNS.index("root_x")], 0.1, atol=1e-9)
+
+    # the command gate: the shipped student stands, the walker travels (ceer_rl.gate)
+    student = Path(__file__).resolve().parents[1] / "checkpoints" / "student"
+    still_rows = rows.copy()
+    still_rows[:, 0] = 0.0
+    still = write_command_csv(tmp_path / "still.csv", np.arange(60) / 50.0, still_rows)
+    gated = evaluate_tracking(student, commands=[csv, still], pushes="off", episodes=2, num_envs=2, walker=run)
+    assert gated["walker"] == str(run) and gated["episodes"] == 2
+    assert 0.0 < gated["walker_rate"] < 1.0  # the forward file is the walker's, the still one the student's
+    alone = evaluate_tracking(student, commands=[still], pushes="off", episodes=1, num_envs=1, walker=run)
+    assert alone["walker_rate"] == 0.0
+    with pytest.raises(ValueError, match=r"--walker .*student.*expected a walker"):
+        evaluate_tracking(student, commands=[csv], pushes="off", episodes=1, num_envs=1, walker=student)
+    with pytest.raises(ValueError, match="give --commands files"):
+        evaluate_tracking(student, motions=[csv], pushes="off", episodes=1, num_envs=1, walker=run)
+    assert play_main(["--policy", str(student), "--walker", str(run), "--keyboard", "--headless", "--steps", "20",
+                      "--keys", "0:W,1:W"]) == 0

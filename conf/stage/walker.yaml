@@ -14,12 +14,18 @@ run_name: seed${seed}
 max_iterations: 6000
 
 # The commands widen as it learns: the config's ranges (task.command, the task's defaults: vx in
-# [-1.6, 1.2] m/s, turning in [-1.2, 1.2] rad/s) are the last phase's.
+# [-1.6, 1.2] m/s, turning in [-1.2, 1.2] rad/s) are the last phase's. It first learns to stand
+# through the kicks on the legged-gym tracking weights (1, 1); from 2,200 the task's (3, 1.5) pay
+# travelling enough to risk a step (docs/experiments/2026-12-24-walker-from-scratch.md).
 schedule:
   - start: 0
     set:
-      task: {command: {lin_vel_x_m_s: [-0.5, 1.0], yaw_rate_rad_s: [-1.0, 1.0]}}
+      task: {command: {lin_vel_x_m_s: [-0.5, 1.0], yaw_rate_rad_s: [-1.0, 1.0]},
+             rewards: {lin_vel: 1.0, yaw_rate: 1.0}}
   - start: 2000
+    set:
+      task: {command: {lin_vel_x_m_s: [-1.0, 1.2]}, rewards: {lin_vel: 1.0, yaw_rate: 1.0}}
+  - start: 2200
     set:
       task: {command: {lin_vel_x_m_s: [-1.0, 1.2]}}
   - start: 3500

@@ -41,8 +41,10 @@ HIP_SPLAY_JOINTS = ("left_hip_roll_joint", "left_hip_yaw_joint", "right_hip_roll
 class WalkRewardsCfg(RewardWeights):
     """Weight of each reward term (``r = sum w_k f_k dt``; 0 switches a term off)."""
 
-    lin_vel: float = 1.0
-    yaw_rate: float = 1.0
+    lin_vel: float = 3.0
+    """Three times the legged-gym weight: at 1 (and ``yaw_rate`` 1) standing still through every
+    command earned 2.9 of a perfect walk's 4.4 per second and the run stood for 2,200 iterations."""
+    yaw_rate: float = 1.5
     feet_air_time: float = 1.0
     feet_flight: float = -1.0
     still_feet_air: float = -0.5
@@ -93,8 +95,8 @@ def make_walk_cfg(cfg: WalkTaskCfg | None = None) -> EnvCfg:
         "commanded_velocity": ObsTerm(vcmd.commanded_velocity, mirror=mir.planar_pose),
     }
     rewards = {
-        "lin_vel": Term(loco.lin_vel_track_exp, weight=1.0, params={"sigma_m_s": 0.5}),
-        "yaw_rate": Term(loco.yaw_rate_track_exp, weight=1.0, params={"sigma_rad_s": 0.5}),
+        "lin_vel": Term(loco.lin_vel_track_exp, weight=3.0, params={"sigma_m_s": 0.5}),
+        "yaw_rate": Term(loco.yaw_rate_track_exp, weight=1.5, params={"sigma_rad_s": 0.5}),
         "feet_air_time": Term(loco.feet_air_time_biped, weight=1.0, params={"threshold_s": 0.4}),
         "feet_flight": Term(loco.feet_flight, weight=-1.0),
         "still_feet_air": Term(loco.still_feet_air, weight=-0.5),
