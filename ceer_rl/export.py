@@ -10,6 +10,10 @@ histories, newest first), the command's columns and root horizon, and the contro
 (``ceer_rl.deploy.contract``; ``ceer-deploy sim2sim`` runs a file from them alone). It is
 checked on export: onnxruntime's output equals torch's to 1e-5 on random inputs drawn from the
 student's input statistics (its normaliser's mean and std: the inputs it was trained on).
+
+``--walker RUN``: the command gate of the student and a walker (``ceer_rl.gate``) as one graph, with
+the same inputs and outputs (default file ``gated.onnx``); its metadata adds ``gate`` (the walker's
+checkpoint and the gate's bands).
 """
 
 from __future__ import annotations
@@ -22,12 +26,15 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from omegaconf import DictConfig
+from torch import nn
 
 from ceer_envs.atomic import replacing
 from ceer_envs.command import COLUMNS, ROOT_HORIZON_S
 from ceer_rl.config import make_env, runner_cfg
 from ceer_rl.deploy.contract import FORMAT, METADATA_KEYS
-from ceer_rl.eval import load_tracking_run
+from ceer_rl.eval import load_tracking_run, load_walker_run
+from ceer_rl.gate import GateCfg, GatedActions
 from ceer_rl.rsl_adapter import make_runner
 from ceer_rl.student import EERootStudent, StudentPolicy
 from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES
@@ -67,10 +74,47 @@ def student_policy(policy: Path) -> tuple[StudentPolicy, dict]:
     return StudentPolicy(actor), deployment_metadata(env)
 
 
+class ConcatenatedInputs(nn.Module):
+    """A module of one input (``proprio`` and ``command_ee`` side by side) taking the two apart."""
+
+    def __init__(self, module: nn.Module) -> None:
+        super().__init__()
+        self.module = module
+
+    def forward(self, proprio: torch.Tensor, command_ee: torch.Tensor) -> torch.Tensor:
+        return self.module(torch.cat([proprio, command_ee], dim=-1))
+
+
+def walker_module(walker: Path, student: tuple[Path, DictConfig]) -> tuple[nn.Module, dict]:
+    """The walker run's actor as a module ``(proprio, command_ee) -> mean actions``, and the gate's
+    metadata entry; refused if it is not a walker on the student's ``proprio`` settings."""
+    ckpt, cfg = load_walker_run(walker, student)
+    env = make_env(cfg, num_envs=1, seed=0)
+    runner = make_runner(env, runner_cfg(cfg), log_dir=None, quiet=True)
+    runner.load(str(ckpt), load_cfg={"actor": True})
+    actor = runner.alg.get_policy()
+    if list(actor.obs_groups) != ["proprio", "command_ee"]:
+        raise ValueError(f"--walker {ckpt}: its actor reads {list(actor.obs_groups)}; expected [proprio, command_ee]")
+    gate = GateCfg()
+    return ConcatenatedInputs(actor.as_onnx().eval()), {
+        "walker": str(ckpt), "travel_m": list(gate.travel_m), "turn_rad": list(gate.turn_rad)}
+
+
+def gated_policy(policy: Path, walker: Path) -> tuple[GatedActions, dict]:
+    """The student of ``policy`` gated with the walker of ``walker`` (``ceer_rl.gate``), and the
+    deployment metadata (the student's, and ``gate``)."""
+    student, meta = student_policy(policy)
+    module, gate = walker_module(walker, load_tracking_run(policy))
+    return GatedActions(student, module, GateCfg(tuple(gate["travel_m"]), tuple(gate["turn_rad"]))).eval(), \
+        {**meta, "gate": gate}
+
+
 def input_statistics(model, meta: dict) -> tuple[np.ndarray, np.ndarray]:
     """The mean and std of the student's inputs (``proprio`` then ``command_ee``) as its input
     normaliser has them; without one, 0 and 1."""
     dim = meta["inputs"]["proprio"][-1] + meta["inputs"]["command_ee"][-1]
+    if isinstance(model, GatedActions):
+        model = model.student
     norm = model.student.input_normalizer
     if not hasattr(norm, "_mean"):
         return np.zeros(dim), np.ones(dim)
@@ -97,12 +141,12 @@ def onnx_difference(model, meta: dict, onnx_file: Path, samples: int = CHECK_SAM
     return worst
 
 
-def export_onnx(policy: Path, out: Path) -> dict:
-    """Write the student of ``policy`` to ``out`` (atomically) and check it against torch; returns
-    the metadata and the largest difference found."""
+def export_onnx(policy: Path, out: Path, walker: Path | None = None) -> dict:
+    """Write the student of ``policy`` (with ``walker``: gated with it, ``ceer_rl.gate``) to ``out``
+    (atomically) and check it against torch; returns the metadata and the largest difference found."""
     import onnx
 
-    model, meta = student_policy(policy)
+    model, meta = student_policy(policy) if walker is None else gated_policy(policy, walker)
     proprio = torch.zeros(meta["inputs"]["proprio"])
     command = torch.zeros(meta["inputs"]["command_ee"])
     with replacing(out) as tmp, warnings.catch_warnings():
@@ -110,7 +154,7 @@ def export_onnx(policy: Path, out: Path) -> dict:
         torch.onnx.export(model, (proprio, command), str(tmp), input_names=["proprio", "command_ee"],
                           output_names=["actions"], dynamo=False)
         graph = onnx.load(str(tmp))
-        for k in METADATA_KEYS:
+        for k in METADATA_KEYS + (("gate",) if "gate" in meta else ()):
             graph.metadata_props.add(key=k, value=json.dumps(meta[k]))
         onnx.save(graph, str(tmp))
     worst = onnx_difference(model, meta, out)
@@ -126,13 +170,15 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="cmd", required=True)
     p = sub.add_parser("onnx", help="the student as ONNX with its deployment metadata")
     p.add_argument("--policy", type=Path, required=True, help="a student run or checkpoint folder")
-    p.add_argument("--out", type=Path, default=None, help="default: POLICY/policy.onnx")
+    p.add_argument("--walker", type=Path, default=None, metavar="RUN",
+                   help="a walker run (stage=walker): export the command gate of the student and it")
+    p.add_argument("--out", type=Path, default=None, help="default: POLICY/policy.onnx (with --walker: gated.onnx)")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     folder = args.policy if args.policy.is_dir() else args.policy.parent
-    out = args.out or folder / "policy.onnx"
+    out = args.out or folder / ("policy.onnx" if args.walker is None else "gated.onnx")
     try:
-        result = export_onnx(args.policy, out)
+        result = export_onnx(args.policy, out, args.walker)
     except (FileNotFoundError, ValueError) as exc:
         print(f"ceer-export: error: {exc}", file=sys.stderr)
         return 1

@@ -11,8 +11,9 @@ band to 1 at the high end, the larger of the two:
 
 A command file's root part shrinks as its clip slows down (it is the next second's motion), so the
 walker is told to slow before it hands back, and the student takes over a robot that is standing.
-Being a function of the current command only, the gate has no state: an exported graph of both
-policies and the gate needs no more inputs than either.
+Being a function of the current command only, the gate has no state: the exported graph of both
+policies and the gate (:class:`GatedActions`, ``ceer-export onnx --walker``) needs no more inputs
+than either.
 """
 
 from __future__ import annotations
@@ -22,7 +23,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import torch
 from omegaconf import DictConfig
+from torch import nn
 
 from ceer_envs.command import COLUMNS
 from ceer_rl.config import to_dict
@@ -49,24 +52,31 @@ class GateCfg:
             object.__setattr__(self, name, (lo, hi))
 
 
-def _ramp(x: np.ndarray, band: tuple[float, float]) -> np.ndarray:
+def _ramp(x: torch.Tensor, band: tuple[float, float]) -> torch.Tensor:
     lo, hi = band
-    return np.clip((x - lo) / (hi - lo), 0.0, 1.0)
+    return ((x - lo) / (hi - lo)).clamp(0.0, 1.0)
+
+
+def walker_share_t(command_ee: torch.Tensor, cfg: GateCfg = GateCfg()) -> torch.Tensor:
+    """The walker's share (N,) in [0, 1] of the action for the EE-root commands (N, 16) (torch: the
+    runtime gate and the exported graph compute it alike)."""
+    travel = (command_ee[:, TRAVEL_COLUMNS] ** 2).sum(dim=1).sqrt()
+    turn = command_ee[:, TURN_COLUMN].abs()
+    return torch.maximum(_ramp(travel, cfg.travel_m), _ramp(turn, cfg.turn_rad))
 
 
 def walker_share(command_ee: np.ndarray, cfg: GateCfg = GateCfg()) -> np.ndarray:
-    """The walker's share (N,) in [0, 1] of the action for the EE-root commands (N, 16)."""
-    command_ee = np.asarray(command_ee)
+    """:func:`walker_share_t` of numpy commands (N, 16). Shape: (N,)"""
+    command_ee = np.asarray(command_ee, dtype=np.float64)
     if command_ee.ndim != 2 or command_ee.shape[1] != len(COLUMNS):
         raise ValueError(f"walker_share: command_ee of shape {command_ee.shape}; expected (N, {len(COLUMNS)})")
-    travel = np.linalg.norm(command_ee[:, TRAVEL_COLUMNS], axis=1)
-    turn = np.abs(command_ee[:, TURN_COLUMN])
-    return np.maximum(_ramp(travel, cfg.travel_m), _ramp(turn, cfg.turn_rad))
+    return walker_share_t(torch.from_numpy(command_ee), cfg).numpy()
 
 
 class GatedPolicy:
-    """``student`` and ``walker`` blended by :func:`walker_share` of the observations' ``command_ee``.
-    ``walker_steps`` / ``steps`` count the world-steps on which the walker had any share."""
+    """``student`` and ``walker`` (numpy policies) blended by :func:`walker_share` of the
+    observations' ``command_ee``. ``walker_steps`` / ``steps`` count the world-steps on which the
+    walker had any share."""
 
     def __init__(self, student: Policy, walker: Policy, cfg: GateCfg = GateCfg()) -> None:
         self.student, self.walker, self.cfg = student, walker, cfg
@@ -88,6 +98,19 @@ class GatedPolicy:
     def walker_rate(self) -> float:
         """The share of world-steps the walker had a part in."""
         return self.walker_steps / max(self.steps, 1)
+
+
+class GatedActions(nn.Module):
+    """The gate as one module for export: ``proprio`` and ``command_ee`` in, the blend of the two
+    modules' mean actions out (both take ``(proprio, command_ee)``)."""
+
+    def __init__(self, student: nn.Module, walker: nn.Module, cfg: GateCfg = GateCfg()) -> None:
+        super().__init__()
+        self.student, self.walker, self.cfg = student, walker, cfg
+
+    def forward(self, proprio: torch.Tensor, command_ee: torch.Tensor) -> torch.Tensor:
+        share = walker_share_t(command_ee, self.cfg)[:, None]
+        return (1.0 - share) * self.student(proprio, command_ee) + share * self.walker(proprio, command_ee)
 
 
 def require_same_proprio(student: tuple[Path, DictConfig], walker: tuple[Path, DictConfig]) -> None:

@@ -222,3 +222,26 @@ def test_a_walker_plays_a_command_file_in_the_students_task(tmp_path):
         evaluate_tracking(student, motions=[csv], pushes="off", episodes=1, num_envs=1, walker=run)
     assert play_main(["--policy", str(student), "--walker", str(run), "--keyboard", "--headless", "--steps", "20",
                       "--keys", "0:W,1:W"]) == 0
+    # the gate as one ONNX graph: the runtime gate and the exported module act alike, onnxruntime as torch
+    import torch
+
+    from ceer_envs.motion import save_motion
+    from ceer_rl.deploy.contract import read_metadata
+    from ceer_rl.eval import load_controller, make_eval_env, standing_clip
+    from ceer_rl.export import export_onnx, gated_policy
+
+    s_ckpt, s_cfg = load_tracking_run(student)
+    clip = save_motion(standing_clip(np.full(100, 0.757), "stand"), tmp_path / "stand.npz")
+    env = make_eval_env(s_cfg, [clip], "off", 3, 0)
+    env.reset(seed=0)
+    obs = env.observations()
+    obs["command_ee"][:, 0] = [0.0, 0.1, 0.4]  # shares 0, 0.5, 1
+    runtime = load_controller(s_ckpt, s_cfg, env, walker=run)(obs)
+    module, meta = gated_policy(student, run)
+    with torch.no_grad():
+        exported = module(torch.from_numpy(obs["proprio"]).float(), torch.from_numpy(obs["command_ee"]).float())
+    np.testing.assert_allclose(exported.numpy(), runtime, atol=1e-5)
+    assert np.abs(runtime[0] - runtime[2]).max() > 1e-3  # the student and the walker differ
+    out = export_onnx(student, tmp_path / "gated.onnx", walker=run)
+    assert out["max_abs_diff"] <= 1e-5 and meta["gate"]["walker"] == str(ckpt)
+    assert read_metadata(tmp_path / "gated.onnx")["policy_hz"] == 50
