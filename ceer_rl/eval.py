@@ -19,6 +19,7 @@
   ceer-eval fit-estimator --policy STUDENT [--imu-readings H...] [--noise on|off] [--out DIR]
                                                           (f_p's inputs fitted offline: ceer_rl.estimator_fit)
   ceer-eval scorecard --policy STUDENT [--episodes-per-clip N] [--out DIR] [--benchmarks FILE] [--media DIR]
+                      [--walker WALKER]
                                                           (the student's acceptance numbers, ceer_rl.scorecard)
   ceer-eval compare --policies PATH... [--split held_out | --motions PATH...] [--pushes P]
                     [--seeds S...] [--episodes N] [--num-envs N] [--out DIR] [--true-groups GROUP...]
@@ -213,11 +214,9 @@ def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: s
     that reads only ``proprio`` and ``command_ee``) through the policy; see the module docstring.
     ``true_groups``: a student's estimated groups its policy reads true (``--true-groups``);
     ``playback_rate``: the clips' speed (``--playback-rate``; clips only); ``walker``: a walker run
-    the policy hands the commands' travel to (``--walker``, ``ceer_rl.gate``; commands only)."""
+    the policy hands the commands' travel to (``--walker``, ``ceer_rl.gate``)."""
     if (motions is None) == (commands is None):
         raise ValueError("evaluate_tracking: give either motions or commands")
-    if walker is not None and commands is None:
-        raise ValueError(f"--walker {walker}: the gate reads EE-root commands; give --commands files")
     if commands is None:
         result = _evaluate(policy, list(motions), pushes, episodes, seed, num_envs, None, media, true_groups,
                            playback_rate)
@@ -374,7 +373,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write a PNG of every episode here")
     p.add_argument("--true-groups", nargs="+", default=[], metavar="GROUP", choices=TRUE_GROUPS, help=TRUE_GROUPS_HELP)
     p.add_argument("--walker", type=Path, default=None, metavar="RUN",
-                   help="with --commands: a walker run (stage=walker) the student hands the commands' travel to "
+                   help="a walker run (stage=walker) the student hands the commands' travel to "
                         "(the command gate, ceer_rl.gate)")
     t1 = sub.add_parser("table1", help="the paper's Table I for runs (ablations), with and without pushes")
     t1.add_argument("--runs", type=Path, nargs="+", required=True, help="run folders or checkpoint folders")
@@ -415,6 +414,8 @@ def main(argv: list[str] | None = None) -> int:
     sc.add_argument("--seed", type=int, default=0)
     sc.add_argument("--num-envs", type=int, default=16)
     sc.add_argument("--out", type=Path, default=Path("eval_out/scorecard"))
+    sc.add_argument("--walker", type=Path, default=None, metavar="RUN",
+                    help="every evaluation runs the command gate of the student and this walker (ceer_rl.gate)")
     sc.add_argument("--benchmarks", type=Path, default=None, metavar="FILE", help="also write the report into FILE")
     sc.add_argument("--media", type=Path, default=None, metavar="DIR", help="an MP4 and a plot of one episode here")
     cp = sub.add_parser("compare", help="policies side by side on the same clips, pushes and seeds (pooled)")
@@ -470,7 +471,8 @@ def main(argv: list[str] | None = None) -> int:
 
         def card():
             result = scorecard(args.policy, args.out, args.episodes_per_clip, args.seed, args.num_envs,
-                               media_dir=args.media, command="ceer-eval " + " ".join(argv or sys.argv[1:]))
+                               media_dir=args.media, command="ceer-eval " + " ".join(argv or sys.argv[1:]),
+                               walker=args.walker)
             if args.benchmarks is not None:
                 write_scorecard_benchmarks(result, args.benchmarks)
             return result

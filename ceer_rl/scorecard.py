@@ -128,13 +128,17 @@ def plan(unseen: list[Path], walking: list[Path], out: Path, episodes_per_clip: 
     return evals
 
 
-def student_onnx(policy: Path, out: Path) -> Path:
+def student_onnx(policy: Path, out: Path, walker: Path | None = None) -> Path:
     """A shipped folder's ``policy.onnx`` (written with its ``model.pt`` by ``ceer_rl.ship``);
-    for a run's save, the save exported into ``out``."""
+    for a run's save, the save exported into ``out``; with ``walker``, the gate of the student and
+    the walker exported into ``out/gated.onnx`` (``ceer_rl.gate``)."""
     from ceer_rl.eval import resolve_policy
     from ceer_rl.export import export_onnx
 
     ckpt, _ = resolve_policy(Path(policy))
+    if walker is not None:
+        export_onnx(ckpt, out / "gated.onnx", walker)
+        return out / "gated.onnx"
     shipped = ckpt.parent / "policy.onnx"
     if ckpt.name == "model.pt" and shipped.is_file():
         return shipped
@@ -142,32 +146,37 @@ def student_onnx(policy: Path, out: Path) -> Path:
     return out / "policy.onnx"
 
 
-def run_evaluation(e: Evaluation, policy: Path, onnx: Callable[[], Path], num_envs: int) -> dict:
+def run_evaluation(e: Evaluation, policy: Path, onnx: Callable[[], Path], num_envs: int,
+                   walker: Path | None = None) -> dict:
     from ceer_rl.eval import evaluate_tracking
 
     clips = [Path(p) for p in e.clips] or None
     commands = [Path(p) for p in e.commands] or None
     if e.loop == "eval":
-        return evaluate_tracking(policy, clips, e.pushes, e.episodes, e.seed, num_envs, commands=commands)
+        return evaluate_tracking(policy, clips, e.pushes, e.episodes, e.seed, num_envs, commands=commands,
+                                 walker=walker)
     from ceer_rl.deploy.sim2sim import sim2sim
 
     return sim2sim(onnx(), clips, commands, e.pushes, e.episodes, e.seed)
 
 
 def run_all(evals: list[Evaluation], policy: Path, out: Path, num_envs: int,
-            log: Callable[[str], None] = lambda s: print(s, file=sys.stderr, flush=True)) -> dict[str, dict]:
+            log: Callable[[str], None] = lambda s: print(s, file=sys.stderr, flush=True),
+            walker: Path | None = None) -> dict[str, dict]:
     """Every evaluation's result, from ``out/<name>.json`` where it holds the same evaluation of the
-    same checkpoint (its path and its bytes: a checkpoint shipped again to the same folder is new)."""
+    same checkpoint (its path and its bytes: a checkpoint shipped again to the same folder is new)
+    and the same walker (``walker``: the gate's, ``ceer_rl.gate``)."""
     from ceer_rl.eval import resolve_policy
 
     results = {}
-    onnx = functools.cache(lambda: student_onnx(policy, out))  # exported once, when a sim2sim runs
+    onnx = functools.cache(lambda: student_onnx(policy, out, walker))  # exported once, when a sim2sim runs
     checkpoint = sha256_file(resolve_policy(Path(policy))[0])
+    gate = {} if walker is None else {"walker": str(walker), "walker_sha256": sha256_file(resolve_policy(walker)[0])}
 
     for i, e in enumerate(evals):
         path = out / f"{e.name}.json"
         spec = json.loads(json.dumps({**asdict(e), "policy": str(policy),  # as read back: lists, not tuples
-                                      "checkpoint_sha256": checkpoint}))
+                                      "checkpoint_sha256": checkpoint, **gate}))
         if path.is_file():
             saved = json.loads(path.read_text())
             if saved.get("evaluation") == spec:
@@ -175,7 +184,7 @@ def run_all(evals: list[Evaluation], policy: Path, out: Path, num_envs: int,
                 results[e.name] = saved["result"]
                 continue
         log(f"[scorecard] {i + 1}/{len(evals)} {e.name}: {e.loop}, pushes {e.pushes}, {e.episodes} episodes")
-        result = run_evaluation(e, policy, onnx, num_envs)
+        result = run_evaluation(e, policy, onnx, num_envs, walker)
         write_json_atomic(path, {"evaluation": spec, "result": result})
         results[e.name] = result
     return results
@@ -236,8 +245,10 @@ def format_scorecard(card: dict) -> str:
 
 def scorecard(policy: Path, out: Path, episodes_per_clip: int = 4, seed: int = 0, num_envs: int = 16,
               unseen: list[Path] | None = None, walking: list[Path] | None = None,
-              media_dir: Path | None = None, command: str = "ceer-eval scorecard") -> dict:
-    """Run (or resume) the evaluations and judge them; see the module docstring."""
+              media_dir: Path | None = None, command: str = "ceer-eval scorecard",
+              walker: Path | None = None) -> dict:
+    """Run (or resume) the evaluations and judge them; see the module docstring. ``walker``: every
+    evaluation runs the command gate of the student and this walker run (``ceer_rl.gate``)."""
     from ceer_rl.config import load_run_config
     from ceer_rl.eval import require_student, resolve_policy, split_clips
 
@@ -252,8 +263,9 @@ def scorecard(policy: Path, out: Path, episodes_per_clip: int = 4, seed: int = 0
     if walking is None:
         walking = walking_clips(read_manifest(default_manifest()), lib)
     evals = plan(list(unseen), list(walking), out, episodes_per_clip, seed)
-    results = run_all(evals, Path(policy), out, num_envs)
-    card = {"policy": str(policy), "command": command, "episodes_per_clip": episodes_per_clip, "seed": seed,
+    results = run_all(evals, Path(policy), out, num_envs, walker=walker)
+    gate = {} if walker is None else {"walker": str(walker)}
+    card = {"policy": str(policy), **gate, "command": command, "episodes_per_clip": episodes_per_clip, "seed": seed,
             "evaluations": {e.name: asdict(e) for e in evals}, "results": results, "checks": judge(results)}
     if media_dir is not None:
         clip = next((Path(p) for p in unseen if Path(p).parent.name == EVAL_TASKS), Path(unseen[0]))

@@ -169,29 +169,45 @@ def test_walk_settings_compose_and_reach_the_env():
     assert env.observation_layout()["command_ee"][0]["width"] == 16
 
 
-def test_a_walker_plays_a_command_file_in_the_students_task(tmp_path):
-    """``stage=walker`` trains; ``ceer-eval tracking --commands`` plays a file to its policy in
-    ``CEER/G1EERoot-v0`` and measures the root against the file's root part; ``ceer-play
-    --keyboard`` drives it; ``--walker`` gates it with the shipped student (``ceer_rl.gate``)."""
+SHIPPED_STUDENT = Path(__file__).resolve().parents[1] / "checkpoints" / "student"
+
+
+@pytest.fixture(scope="module")
+def walker_run(tmp_path_factory):
+    """A walker of one iteration (``ceer-train stage=walker``, tiny networks): its run folder."""
     import subprocess
     import sys
 
-    from ceer_envs.command import write_command_csv
-    from ceer_rl.eval import evaluate_tracking, load_tracking_run
-
-    run = tmp_path / "walker"
+    run = tmp_path_factory.mktemp("walker") / "run"
     train = [sys.executable, "-m", "ceer_rl.train", "stage=walker", f"run_dir={run}", "max_iterations=1",
              "env.num_envs=4", "env.sim_threads=1", "algo.num_steps_per_env=4", "algo.actor.hidden_dims=[16]",
              "algo.critic.hidden_dims=[16]"]
     proc = subprocess.run(train, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
+    return run
+
+
+def _command_file(path: Path, vx_m_s: float) -> Path:
+    """60 rows (1.2 s) of the standing command travelling forward at ``vx_m_s``."""
+    from ceer_envs.command import write_command_csv
+
+    env = make_vec_env(WALK, num_envs=1, seed=0, nthread=1)
+    rows = np.tile(env.components[vcmd.VELOCITY_COMMAND].standing_command, (60, 1))
+    rows[:, 0] = vx_m_s  # the root's travel over the 1-s horizon
+    return write_command_csv(path, np.arange(60) / 50.0, rows)
+
+
+def test_a_walker_plays_a_command_file_in_the_students_task(walker_run, tmp_path):
+    """``stage=walker`` trains; ``ceer-eval tracking --commands`` plays a file to its policy in
+    ``CEER/G1EERoot-v0`` and measures the root against the file's root part; ``ceer-play
+    --keyboard`` drives it."""
+    from ceer_rl.eval import evaluate_tracking, load_tracking_run
+
+    run = walker_run
     ckpt, cfg = load_tracking_run(run)
     assert ckpt.name == "model_0.pt" and cfg.stage.task == "CEER/G1EERoot-v0"
     assert cfg.task.observations.imu_history == 25
-    env = make_vec_env(WALK, num_envs=1, seed=0, nthread=1)
-    rows = np.tile(env.components[vcmd.VELOCITY_COMMAND].standing_command, (60, 1))
-    rows[:, 0] = 0.3  # 0.3 m/s forward
-    csv = write_command_csv(tmp_path / "forward.csv", np.arange(60) / 50.0, rows)
+    csv = _command_file(tmp_path / "forward.csv", 0.3)
     result = evaluate_tracking(run, commands=[csv], pushes="off", episodes=1, num_envs=1)
     assert result["episodes"] == 1 and result["commands"] == [str(csv)]
     # one iteration does not walk (it falls within a second or two): the episode ran on the walker's policy
@@ -206,30 +222,31 @@ def test_a_walker_plays_a_command_file_in_the_students_task(tmp_path):
     _, keys = read_command_csv(record)
     np.testing.assert_allclose(keys[:, COLUMNS.index("root_x")], 0.1, atol=1e-9)
 
-    # the command gate: the shipped student stands, the walker travels (ceer_rl.gate)
-    student = Path(__file__).resolve().parents[1] / "checkpoints" / "student"
-    still_rows = rows.copy()
-    still_rows[:, 0] = 0.0
-    still = write_command_csv(tmp_path / "still.csv", np.arange(60) / 50.0, still_rows)
-    gated = evaluate_tracking(student, commands=[csv, still], pushes="off", episodes=2, num_envs=2, walker=run)
+
+def test_the_command_gate_hands_travel_to_the_walker(walker_run, tmp_path):
+    """``--walker``: the shipped student stands, the walker travels (``ceer_rl.gate``), in
+    ``ceer-eval tracking``, ``ceer-play`` and one exported graph that acts as the runtime gate does."""
+    import torch
+
+    from ceer_envs.motion import save_motion
+    from ceer_rl.deploy.contract import read_metadata
+    from ceer_rl.eval import evaluate_tracking, load_controller, load_tracking_run, make_eval_env, standing_clip
+    from ceer_rl.export import export_onnx, gated_policy
+    from ceer_rl.play import main as play_main
+
+    run, student = walker_run, SHIPPED_STUDENT
+    forward, still = _command_file(tmp_path / "forward.csv", 0.3), _command_file(tmp_path / "still.csv", 0.0)
+    gated = evaluate_tracking(student, commands=[forward, still], pushes="off", episodes=2, num_envs=2, walker=run)
     assert gated["walker"] == str(run) and gated["episodes"] == 2
     assert 0.0 < gated["walker_rate"] < 1.0  # the forward file is the walker's, the still one the student's
     alone = evaluate_tracking(student, commands=[still], pushes="off", episodes=1, num_envs=1, walker=run)
     assert alone["walker_rate"] == 0.0
     with pytest.raises(ValueError, match=r"--walker .*student.*expected a walker"):
-        evaluate_tracking(student, commands=[csv], pushes="off", episodes=1, num_envs=1, walker=student)
-    with pytest.raises(ValueError, match="give --commands files"):
-        evaluate_tracking(student, motions=[csv], pushes="off", episodes=1, num_envs=1, walker=run)
+        evaluate_tracking(student, commands=[forward], pushes="off", episodes=1, num_envs=1, walker=student)
     assert play_main(["--policy", str(student), "--walker", str(run), "--keyboard", "--headless", "--steps", "20",
                       "--keys", "0:W,1:W"]) == 0
-    # the gate as one ONNX graph: the runtime gate and the exported module act alike, onnxruntime as torch
-    import torch
 
-    from ceer_envs.motion import save_motion
-    from ceer_rl.deploy.contract import read_metadata
-    from ceer_rl.eval import load_controller, make_eval_env, standing_clip
-    from ceer_rl.export import export_onnx, gated_policy
-
+    # the gate as one graph: the runtime gate and the exported module act alike, onnxruntime as torch
     s_ckpt, s_cfg = load_tracking_run(student)
     clip = save_motion(standing_clip(np.full(100, 0.757), "stand"), tmp_path / "stand.npz")
     env = make_eval_env(s_cfg, [clip], "off", 3, 0)
@@ -243,5 +260,30 @@ def test_a_walker_plays_a_command_file_in_the_students_task(tmp_path):
     np.testing.assert_allclose(exported.numpy(), runtime, atol=1e-5)
     assert np.abs(runtime[0] - runtime[2]).max() > 1e-3  # the student and the walker differ
     out = export_onnx(student, tmp_path / "gated.onnx", walker=run)
-    assert out["max_abs_diff"] <= 1e-5 and meta["gate"]["walker"] == str(ckpt)
+    assert out["max_abs_diff"] <= 1e-5 and meta["gate"]["walker"] == str(load_tracking_run(run)[0])
     assert read_metadata(tmp_path / "gated.onnx")["policy_hz"] == 50
+
+
+def test_a_gated_scorecard_runs_the_walking_lines_through_the_gate(walker_run, tmp_path):
+    """``ceer-eval scorecard --walker``: the evaluations run the gate (its ONNX graph in the deployment
+    loop); a saved result is reused only for the same walker."""
+    from ceer_rl.scorecard import plan, run_all
+
+    walk_clip = tmp_path / "walk.npz"
+    from ceer_envs.motion import save_motion
+    from ceer_rl.eval import standing_clip
+
+    save_motion(standing_clip(np.full(60, 0.757), "walk"), walk_clip)
+    out = tmp_path / "card"
+    evals = [e for e in plan([walk_clip], [walk_clip], out, 1, 0) if "walking" in e.name]
+    log = []
+    results = run_all(evals, SHIPPED_STUDENT, out, 1, log=log.append, walker=walker_run)
+    assert list(results) == ["walking-off", "sim2sim-walking-off"]
+    assert results["walking-off"]["walker"] == str(walker_run) and "walker_rate" in results["walking-off"]
+    assert Path(results["sim2sim-walking-off"]["policy"]) == out / "gated.onnx"
+    log.clear()
+    run_all(evals, SHIPPED_STUDENT, out, 1, log=log.append, walker=walker_run)
+    assert all("done before" in line for line in log)
+    log.clear()
+    run_all(evals[:1], SHIPPED_STUDENT, out, 1, log=log.append)  # without the walker: not the same evaluation
+    assert "done before" not in log[0]
