@@ -7,7 +7,7 @@
                                                           (command files played to a student)
   ceer-eval tracking ... [--video DIR [--video-episodes N]] [--plots DIR]   (MP4s and PNGs of the episodes)
   ceer-eval tracking ... --playback-rate R               (the clips slowed down, as a curriculum phase's)
-  ceer-eval tracking --policy STUDENT --commands FILE.csv... --walker WALKER ...
+  ceer-eval tracking --policy STUDENT (--commands FILE.csv... | --motions ...) --walker WALKER ...
                                                           (the student gated with a walker: ceer_rl.gate)
   ceer-eval tracking --policy STUDENT ... --true-groups privileged [ref_joints]
                                                           (its policy on the true groups)
@@ -219,7 +219,7 @@ def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: s
         raise ValueError("evaluate_tracking: give either motions or commands")
     if commands is None:
         result = _evaluate(policy, list(motions), pushes, episodes, seed, num_envs, None, media, true_groups,
-                           playback_rate)
+                           playback_rate, walker)
         if playback_rate != 1.0:
             result["playback_rate"] = playback_rate
         return result
@@ -242,9 +242,10 @@ def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: s
 def load_walker_run(walker: Path, student: tuple[Path, DictConfig]) -> tuple[Path, DictConfig]:
     """(checkpoint, run config in the student's task) of the walker a gate hands travel to; refuses a
     policy that is not a walker or whose ``proprio`` differs from the student's."""
-    ckpt, config_path = resolve_policy(walker)
-    if load_run_config(config_path).stage.task not in COMMAND_TASKS:
-        raise ValueError(f"--walker {walker}: {config_path} is a {load_run_config(config_path).stage.task} run; "
+    _, config_path = resolve_policy(walker)
+    task = load_run_config(config_path).stage.task
+    if task not in COMMAND_TASKS:
+        raise ValueError(f"--walker {walker}: {config_path} is a {task} run; "
                          f"expected a walker ({', '.join(COMMAND_TASKS)}, `ceer-train stage=walker`)")
     run = load_tracking_run(walker)
     require_same_proprio(student, run)

@@ -246,9 +246,12 @@ def test_the_command_gate_hands_travel_to_the_walker(walker_run, tmp_path):
     assert play_main(["--policy", str(student), "--walker", str(run), "--keyboard", "--headless", "--steps", "20",
                       "--keys", "0:W,1:W"]) == 0
 
+    clip = save_motion(standing_clip(np.full(100, 0.757), "stand"), tmp_path / "stand.npz")
+    on_clip = evaluate_tracking(student, [clip], pushes="off", episodes=1, num_envs=1, walker=run)
+    assert on_clip["walker"] == str(run) and on_clip["walker_rate"] == 0.0  # a clip standing still: the student's
+
     # the gate as one graph: the runtime gate and the exported module act alike, onnxruntime as torch
     s_ckpt, s_cfg = load_tracking_run(student)
-    clip = save_motion(standing_clip(np.full(100, 0.757), "stand"), tmp_path / "stand.npz")
     env = make_eval_env(s_cfg, [clip], "off", 3, 0)
     env.reset(seed=0)
     obs = env.observations()
