@@ -8,11 +8,10 @@
 start whenever it ends or the robot falls. ``--commands``: a command file drives a student, from a
 standing start. ``--keyboard``: the keys drive a student (``ceer_rl.teleop``: W/A/S/D/Q/E walk and
 turn, I/K, J/L, U/O move both hands, x and z shared, y mirrored; R/F the pelvis; SPACE stops; H
-homes); press them in the viewer window. ``--walker RUN`` (with ``--commands`` or ``--keyboard``):
-the student hands the command's travel to a walker (``stage=walker``) through the command gate
-(``ceer_rl.gate``). The viewer draws the commanded hand targets (blue), the
-impedance targets (green) and the spring forces (red arrows). The simulation is the evaluation's
-(``ceer-eval tracking``), paced to real time.
+homes); press them in the viewer window. ``--walker RUN``: the student hands the command's travel
+to a walker (``stage=walker``) through the command gate (``ceer_rl.gate``). The viewer draws the
+commanded hand targets (blue), the impedance targets (green) and the spring forces (red arrows).
+The simulation is the evaluation's (``ceer-eval tracking``), paced to real time.
 
 ``--policy FILE.onnx``: an exported student in the deployment loop instead
 (``ceer-deploy sim2sim``: 1 kHz physics with torque motors, observations from sensors), on a clip,
@@ -88,8 +87,6 @@ def play(policy: Path, motions: Path | None = None, commands: Path | None = None
     ``walker``: a walker run the student hands the commands' travel to (``ceer_rl.gate``)."""
     if sum(x is not None and x is not False for x in (motions, commands, keyboard)) != 1:
         raise ValueError("ceer-play: give one of --motions, --commands, --keyboard")
-    if walker is not None and motions is not None:
-        raise ValueError(f"ceer-play --walker {walker}: the gate reads EE-root commands; use --commands or --keyboard")
     if not headless and sys.platform.startswith("linux") and not os.environ.get("DISPLAY") \
             and not os.environ.get("WAYLAND_DISPLAY"):
         raise ValueError("ceer-play: no display (DISPLAY is unset) for the viewer; pass --headless --steps N")
@@ -100,7 +97,8 @@ def play(policy: Path, motions: Path | None = None, commands: Path | None = None
         raise ValueError("ceer-play: --keys needs --keyboard")
     if Path(policy).suffix == ".onnx":
         if walker is not None:
-            raise ValueError("ceer-play --walker: a gate of checkpoints (give the student's run, not an ONNX file)")
+            raise ValueError("ceer-play --walker: gates checkpoints (give the student's run), or play the gate's own "
+                             "graph: `ceer-export onnx --policy STUDENT --walker WALKER`, then --policy gated.onnx")
         return _play_onnx(Path(policy), motions, commands, keyboard, pushes, seed, headless, steps,
                           KeyQueue(script), record)
     ckpt, cfg = load_tracking_run(policy)
@@ -281,7 +279,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=None, help="policy steps to run (default: the clip's or file's)")
     parser.add_argument("--keys", default="", help='scripted keys for --keyboard: "0:W,10:I,25:SPACE"')
     parser.add_argument("--walker", type=Path, default=None, metavar="RUN",
-                        help="with --commands or --keyboard: a walker run (stage=walker) the student hands travel to")
+                        help="a walker run (stage=walker) the student hands the command's travel to (ceer_rl.gate)")
     parser.add_argument("--record", type=Path, default=None, help="write the commands sent to this CSV")
     args = parser.parse_args(argv)
     import torch
