@@ -25,8 +25,8 @@ task:
     - 5.0
     - 10.0
   rewards:
-    lin_vel: 1.0
-    yaw_rate: 1.0
+    lin_vel: 3.0
+    yaw_rate: 1.5
     feet_air_time: 1.0
     feet_flight: -1.0
     still_feet_air: -0.5
@@ -109,7 +109,7 @@ algo:
     gamma: 0.99
     lam: 0.95
     value_loss_coef: 1.0
-    entropy_coef: 0.005
+    entropy_coef: 0.0
     learning_rate: 0.001
     max_grad_norm: 1.0
     schedule: adaptive
@@ -138,7 +138,36 @@ schedule:
         yaw_rate_rad_s:
         - -1.0
         - 1.0
+      rewards:
+        lin_vel: 1.0
+        yaw_rate: 1.0
+    algo:
+      algorithm:
+        entropy_coef: 0.005
 - start: 2000
+  set:
+    task:
+      command:
+        lin_vel_x_m_s:
+        - -1.0
+        - 1.2
+      rewards:
+        lin_vel: 1.0
+        yaw_rate: 1.0
+    algo:
+      algorithm:
+        entropy_coef: 0.005
+- start: 2200
+  set:
+    task:
+      command:
+        lin_vel_x_m_s:
+        - -1.0
+        - 1.2
+    algo:
+      algorithm:
+        entropy_coef: 0.005
+- start: 2850
   set:
     task:
       command:
