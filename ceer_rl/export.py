@@ -85,9 +85,9 @@ class ConcatenatedInputs(nn.Module):
         return self.module(torch.cat([proprio, command_ee], dim=-1))
 
 
-def walker_module(walker: Path, student: tuple[Path, DictConfig]) -> tuple[nn.Module, dict]:
-    """The walker run's actor as a module ``(proprio, command_ee) -> mean actions``, and the gate's
-    metadata entry; refused if it is not a walker on the student's ``proprio`` settings."""
+def walker_module(walker: Path, student: tuple[Path, DictConfig]) -> tuple[nn.Module, Path]:
+    """The walker run's actor as a module ``(proprio, command_ee) -> mean actions``, and its
+    checkpoint; refused if it is not a walker on the student's ``proprio`` settings."""
     ckpt, cfg = load_walker_run(walker, student)
     env = make_env(cfg, num_envs=1, seed=0)
     runner = make_runner(env, runner_cfg(cfg), log_dir=None, quiet=True)
@@ -95,18 +95,17 @@ def walker_module(walker: Path, student: tuple[Path, DictConfig]) -> tuple[nn.Mo
     actor = runner.alg.get_policy()
     if list(actor.obs_groups) != ["proprio", "command_ee"]:
         raise ValueError(f"--walker {ckpt}: its actor reads {list(actor.obs_groups)}; expected [proprio, command_ee]")
-    gate = GateCfg()
-    return ConcatenatedInputs(actor.as_onnx().eval()), {
-        "walker": str(ckpt), "travel_m": list(gate.travel_m), "turn_rad": list(gate.turn_rad)}
+    return ConcatenatedInputs(actor.as_onnx().eval()), ckpt
 
 
 def gated_policy(policy: Path, walker: Path) -> tuple[GatedActions, dict]:
     """The student of ``policy`` gated with the walker of ``walker`` (``ceer_rl.gate``), and the
-    deployment metadata (the student's, and ``gate``)."""
+    deployment metadata (the student's, and ``gate``: the walker's checkpoint and the bands)."""
     student, meta = student_policy(policy)
-    module, gate = walker_module(walker, load_tracking_run(policy))
-    return GatedActions(student, module, GateCfg(tuple(gate["travel_m"]), tuple(gate["turn_rad"]))).eval(), \
-        {**meta, "gate": gate}
+    module, ckpt = walker_module(walker, load_tracking_run(policy))
+    gate = GateCfg()
+    return GatedActions(student, module, gate).eval(), {
+        **meta, "gate": {"walker": str(ckpt), "travel_m": list(gate.travel_m), "turn_rad": list(gate.turn_rad)}}
 
 
 def input_statistics(model, meta: dict) -> tuple[np.ndarray, np.ndarray]:
