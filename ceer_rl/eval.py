@@ -75,12 +75,13 @@ from ceer_envs.command import (
     resample_commands,
     standing_start_height_m,
 )
+from ceer_envs.mdp.gait import GAIT_CLOCK
 from ceer_envs.mdp.motion_reference import default_manifest
 from ceer_envs.motion.manifest import SPLITS, clip_paths, read_manifest
 from ceer_envs.tasks import track_eval as te
 from ceer_envs.tasks.track_eval import hand_rot_errors_rad
 from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of, to_dict
-from ceer_rl.gate import GatedPolicy, require_same_proprio
+from ceer_rl.gate import GatedPolicy, require_same_proprio, with_walker_clock
 from ceer_rl.media import EpisodeMedia, MediaRequest, write_media
 from ceer_rl.metrics import EpisodeTrace, markdown_table, summarize_by_clip
 from ceer_rl.rsl_adapter import latest_checkpoint, load_policy
@@ -198,11 +199,12 @@ def command_clips(paths: list[Path], out_dir: Path) -> dict[str, np.ndarray]:
 
 
 def require_student(ckpt: Path, cfg: DictConfig, what: str) -> None:
-    """Refuse a policy whose actor reads more than ``proprio`` and ``command_ee`` for ``what``."""
+    """Refuse a policy whose actor reads more than ``proprio`` and ``command_ee`` (and a walker's
+    gait clock, the time) for ``what``."""
     reads = runner_cfg(cfg)["obs_groups"]["actor"]
-    if not set(reads) <= {"proprio", "command_ee"}:
+    if not set(reads) <= {"proprio", "command_ee", GAIT_CLOCK}:
         raise ValueError(f"{what}: {ckpt} reads {reads}; commands drive a policy that reads only "
-                         "proprio and command_ee (a student)")
+                         "proprio and command_ee (a student; a walker also the gait clock)")
 
 
 def evaluate_tracking(policy: Path, motions: list[Path] | None = None, pushes: str = "default",
@@ -252,14 +254,24 @@ def load_walker_run(walker: Path, student: tuple[Path, DictConfig]) -> tuple[Pat
     return run
 
 
-def load_controller(ckpt: Path, cfg: DictConfig, env, true_groups: tuple[str, ...] = (),
-                    walker: Path | None = None):
-    """The policy of ``ckpt``, or with ``walker`` the command gate of it and the walker
-    (``ceer_rl.gate.GatedPolicy``)."""
-    act = load_policy(ckpt, env, runner_cfg(cfg), tuple(true_groups))
+def gate_runs(ckpt: Path, cfg: DictConfig, walker: Path | None) -> tuple[DictConfig, tuple[Path, DictConfig] | None]:
+    """The student's run config an evaluation builds its env from, and the walker run of ``walker``
+    (None without one): with a walker that reads a gait clock, the student's env gives it the clock
+    (``ceer_rl.gate.with_walker_clock``)."""
     if walker is None:
+        return cfg, None
+    walker_run = load_walker_run(walker, (ckpt, cfg))
+    return with_walker_clock(cfg, walker_run[1]), walker_run
+
+
+def load_controller(ckpt: Path, cfg: DictConfig, env, true_groups: tuple[str, ...] = (),
+                    walker_run: tuple[Path, DictConfig] | None = None):
+    """The policy of ``ckpt``, or with ``walker_run`` (:func:`gate_runs`) the command gate of it and
+    the walker (``ceer_rl.gate.GatedPolicy``)."""
+    act = load_policy(ckpt, env, runner_cfg(cfg), tuple(true_groups))
+    if walker_run is None:
         return act
-    w_ckpt, w_cfg = load_walker_run(walker, (ckpt, cfg))
+    w_ckpt, w_cfg = walker_run
     return GatedPolicy(act, load_policy(w_ckpt, env, runner_cfg(w_cfg)))
 
 
@@ -267,12 +279,13 @@ def _evaluate(policy: Path, motions: list[Path], pushes: str, episodes: int, see
               command_rows: dict[str, np.ndarray] | None, media: MediaRequest | None = None,
               true_groups: tuple[str, ...] = (), playback_rate: float = 1.0, walker: Path | None = None) -> dict:
     ckpt, cfg = load_tracking_run(policy)
+    cfg, walker_run = gate_runs(ckpt, cfg, walker)
     n = max(1, min(num_envs, episodes))
     env = make_eval_env(cfg, motions, pushes, n, seed, playback_rate)
     names = te.clip_names(env)
     te.play_clips(env, [i % len(names) for i in range(episodes)])
     env.reset(seed=seed)
-    act = load_controller(ckpt, cfg, env, tuple(true_groups), walker)
+    act = load_controller(ckpt, cfg, env, tuple(true_groups), walker_run)
 
     traces = [EpisodeTrace(clip=names[i % len(names)], dt=env.step_dt) for i in range(episodes)]
     recorded = [EpisodeMedia() for _ in range(episodes)] if media else None

@@ -13,7 +13,9 @@ student's input statistics (its normaliser's mean and std: the inputs it was tra
 
 ``--walker RUN``: the command gate of the student and a walker (``ceer_rl.gate``) as one graph, with
 the same inputs and outputs (default file ``gated.onnx``); its metadata adds ``gate`` (the walker's
-checkpoint and the gate's bands).
+checkpoint and the gate's bands). A walker that reads a gait clock (``ceer_envs.mdp.gait``) adds
+the input ``gait_clock`` (1, 2), (sin, cos) of 2 pi t / period at the time t (s) since the
+controller started, and the metadata key ``gait_clock_period_s``.
 """
 
 from __future__ import annotations
@@ -31,10 +33,11 @@ from torch import nn
 
 from ceer_envs.atomic import replacing
 from ceer_envs.command import COLUMNS, ROOT_HORIZON_S
+from ceer_envs.mdp.gait import GAIT_CLOCK, gait_clock_features
 from ceer_rl.config import make_env, runner_cfg
-from ceer_rl.deploy.contract import FORMAT, METADATA_KEYS
+from ceer_rl.deploy.contract import FORMAT, METADATA_KEYS, OPTIONAL_KEYS
 from ceer_rl.eval import load_tracking_run, load_walker_run
-from ceer_rl.gate import GateCfg, GatedActions
+from ceer_rl.gate import CLOCK_FIELD, GateCfg, GatedActions
 from ceer_rl.rsl_adapter import make_runner
 from ceer_rl.student import EERootStudent, StudentPolicy
 from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES
@@ -75,37 +78,49 @@ def student_policy(policy: Path) -> tuple[StudentPolicy, dict]:
 
 
 class ConcatenatedInputs(nn.Module):
-    """A module of one input (``proprio`` and ``command_ee`` side by side) taking the two apart."""
+    """A module of one input (its inputs side by side: ``proprio``, ``command_ee``[, ``gait_clock``])
+    taking them apart."""
 
     def __init__(self, module: nn.Module) -> None:
         super().__init__()
         self.module = module
 
-    def forward(self, proprio: torch.Tensor, command_ee: torch.Tensor) -> torch.Tensor:
-        return self.module(torch.cat([proprio, command_ee], dim=-1))
+    def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
+        return self.module(torch.cat(inputs, dim=-1))
 
 
-def walker_module(walker: Path, student: tuple[Path, DictConfig]) -> tuple[nn.Module, Path]:
-    """The walker run's actor as a module ``(proprio, command_ee) -> mean actions``, and its
-    checkpoint; refused if it is not a walker on the student's ``proprio`` settings."""
+WALKER_INPUTS = (["proprio", "command_ee"], ["proprio", "command_ee", GAIT_CLOCK])
+"""The inputs a walker's actor may read, in its order (the clock last)."""
+
+
+def walker_module(walker: Path, student: tuple[Path, DictConfig]) -> tuple[nn.Module, Path, float]:
+    """The walker run's actor as a module ``(proprio, command_ee[, gait_clock]) -> mean actions``,
+    its checkpoint and its gait clock's period (s; 0: none); refused if it is not a walker on the
+    student's ``proprio`` settings."""
     ckpt, cfg = load_walker_run(walker, student)
     env = make_env(cfg, num_envs=1, seed=0)
     runner = make_runner(env, runner_cfg(cfg), log_dir=None, quiet=True)
     runner.load(str(ckpt), load_cfg={"actor": True})
     actor = runner.alg.get_policy()
-    if list(actor.obs_groups) != ["proprio", "command_ee"]:
-        raise ValueError(f"--walker {ckpt}: its actor reads {list(actor.obs_groups)}; expected [proprio, command_ee]")
-    return ConcatenatedInputs(actor.as_onnx().eval()), ckpt
+    if list(actor.obs_groups) not in WALKER_INPUTS:
+        raise ValueError(f"--walker {ckpt}: its actor reads {list(actor.obs_groups)}; expected one of "
+                         f"{WALKER_INPUTS}")
+    period = float(cfg.task.observations.get(CLOCK_FIELD, 0.0)) if GAIT_CLOCK in actor.obs_groups else 0.0
+    return ConcatenatedInputs(actor.as_onnx().eval()), ckpt, period
 
 
 def gated_policy(policy: Path, walker: Path) -> tuple[GatedActions, dict]:
     """The student of ``policy`` gated with the walker of ``walker`` (``ceer_rl.gate``), and the
-    deployment metadata (the student's, and ``gate``: the walker's checkpoint and the bands)."""
+    deployment metadata (the student's, and ``gate``: the walker's checkpoint and the bands; with a
+    clocked walker the input ``gait_clock`` and ``gait_clock_period_s``)."""
     student, meta = student_policy(policy)
-    module, ckpt = walker_module(walker, load_tracking_run(policy))
+    module, ckpt, period = walker_module(walker, load_tracking_run(policy))
     gate = GateCfg()
-    return GatedActions(student, module, gate).eval(), {
-        **meta, "gate": {"walker": str(ckpt), "travel_m": list(gate.travel_m), "turn_rad": list(gate.turn_rad)}}
+    meta = {**meta, "gate": {"walker": str(ckpt), "travel_m": list(gate.travel_m), "turn_rad": list(gate.turn_rad)}}
+    if period:
+        meta["inputs"] = {**meta["inputs"], GAIT_CLOCK: [1, 2]}
+        meta[CLOCK_FIELD] = period
+    return GatedActions(student, module, gate).eval(), meta
 
 
 def input_statistics(model, meta: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -132,10 +147,12 @@ def onnx_difference(model, meta: dict, onnx_file: Path, samples: int = CHECK_SAM
     worst = 0.0
     for _ in range(samples):
         x = (mean + std * rng.normal(size=mean.shape)).astype(np.float32)[None]
-        p, c = x[:, :n_p], x[:, n_p:]
+        feeds = {"proprio": x[:, :n_p], "command_ee": x[:, n_p:]}
+        if GAIT_CLOCK in meta["inputs"]:
+            feeds[GAIT_CLOCK] = gait_clock_features(rng.uniform(0.0, 10.0, 1), meta[CLOCK_FIELD]).astype(np.float32)
         with torch.no_grad():
-            expected = model(torch.from_numpy(p), torch.from_numpy(c)).numpy()
-        got = session.run(["actions"], {"proprio": p, "command_ee": c})[0]
+            expected = model(*(torch.from_numpy(v) for v in feeds.values())).numpy()
+        got = session.run(["actions"], feeds)[0]
         worst = max(worst, float(np.max(np.abs(got - expected))))
     return worst
 
@@ -146,14 +163,13 @@ def export_onnx(policy: Path, out: Path, walker: Path | None = None) -> dict:
     import onnx
 
     model, meta = student_policy(policy) if walker is None else gated_policy(policy, walker)
-    proprio = torch.zeros(meta["inputs"]["proprio"])
-    command = torch.zeros(meta["inputs"]["command_ee"])
+    inputs = tuple(torch.zeros(shape) for shape in meta["inputs"].values())
     with replacing(out) as tmp, warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # the TorchScript exporter: one self-contained file
-        torch.onnx.export(model, (proprio, command), str(tmp), input_names=["proprio", "command_ee"],
+        torch.onnx.export(model, inputs, str(tmp), input_names=list(meta["inputs"]),
                           output_names=["actions"], dynamo=False)
         graph = onnx.load(str(tmp))
-        for k in METADATA_KEYS + (("gate",) if "gate" in meta else ()):
+        for k in METADATA_KEYS + tuple(k for k in OPTIONAL_KEYS if k in meta):
             graph.metadata_props.add(key=k, value=json.dumps(meta[k]))
         onnx.save(graph, str(tmp))
     worst = onnx_difference(model, meta, out)

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from torch import nn
 
 from ceer_envs.command import COLUMNS
@@ -33,6 +33,9 @@ from ceer_rl.config import to_dict
 Policy = Callable[[dict[str, np.ndarray]], np.ndarray]
 TRAVEL_COLUMNS = [COLUMNS.index("root_x"), COLUMNS.index("root_y")]
 TURN_COLUMN = COLUMNS.index("root_yaw")
+CLOCK_FIELD = "gait_clock_period_s"
+"""The field of `task.observations` that gives a task the gait clock (`ceer_envs.mdp.gait`), which
+a walker may read and the student does not: not compared by :func:`require_same_proprio`."""
 
 
 @dataclass(frozen=True)
@@ -101,16 +104,27 @@ class GatedPolicy:
 
 
 class GatedActions(nn.Module):
-    """The gate as one module for export: ``proprio`` and ``command_ee`` in, the blend of the two
-    modules' mean actions out (both take ``(proprio, command_ee)``)."""
+    """The gate as one module for export: ``proprio`` and ``command_ee`` in (and a clocked walker's
+    ``gait_clock``, which only the walker reads), the blend of the two modules' mean actions out."""
 
     def __init__(self, student: nn.Module, walker: nn.Module, cfg: GateCfg = GateCfg()) -> None:
         super().__init__()
         self.student, self.walker, self.cfg = student, walker, cfg
 
-    def forward(self, proprio: torch.Tensor, command_ee: torch.Tensor) -> torch.Tensor:
+    def forward(self, proprio: torch.Tensor, command_ee: torch.Tensor, *clock: torch.Tensor) -> torch.Tensor:
         share = walker_share_t(command_ee, self.cfg)[:, None]
-        return (1.0 - share) * self.student(proprio, command_ee) + share * self.walker(proprio, command_ee)
+        return (1.0 - share) * self.student(proprio, command_ee) + share * self.walker(proprio, command_ee, *clock)
+
+
+def with_walker_clock(student_cfg: DictConfig, walker_cfg: DictConfig) -> DictConfig:
+    """The student's run config, its env also giving the walker's gait clock (group ``gait_clock``)
+    where the walker reads one; the student's own inputs do not change."""
+    period = to_dict(walker_cfg.task).get("observations", {}).get(CLOCK_FIELD, 0.0)
+    if not period:
+        return student_cfg
+    out = student_cfg.copy()
+    OmegaConf.update(out, f"task.observations.{CLOCK_FIELD}", period, force_add=True)
+    return out
 
 
 def require_same_proprio(student: tuple[Path, DictConfig], walker: tuple[Path, DictConfig]) -> None:
@@ -119,7 +133,7 @@ def require_same_proprio(student: tuple[Path, DictConfig], walker: tuple[Path, D
     its observations would be laid out otherwise than the walker read them in training."""
     (s_ckpt, s_cfg), (w_ckpt, w_cfg) = student, walker
     s_obs, w_obs = (to_dict(c.task).get("observations", {}) for c in (s_cfg, w_cfg))
-    diff = sorted(k for k in w_obs if s_obs.get(k) != w_obs[k])
+    diff = sorted(k for k in w_obs if k != CLOCK_FIELD and s_obs.get(k) != w_obs[k])
     if diff:
         raise ValueError(f"--walker {w_ckpt}: its task.observations differ from the student's ({s_ckpt}) in "
                          f"{diff}: {[w_obs.get(k) for k in diff]} against {[s_obs.get(k) for k in diff]}; "

@@ -44,6 +44,7 @@ from ceer_envs.tasks import track_eval as te
 from ceer_rl.eval import (
     COMMAND_PUSHES,
     command_clips,
+    gate_runs,
     load_controller,
     load_tracking_run,
     make_eval_env,
@@ -102,6 +103,7 @@ def play(policy: Path, motions: Path | None = None, commands: Path | None = None
         return _play_onnx(Path(policy), motions, commands, keyboard, pushes, seed, headless, steps,
                           KeyQueue(script), record)
     ckpt, cfg = load_tracking_run(policy)
+    cfg, walker_run = gate_runs(ckpt, cfg, walker)
     if commands is not None or keyboard:
         require_student(ckpt, cfg, "--commands" if commands is not None else "--keyboard")
         if pushes not in COMMAND_PUSHES:
@@ -124,7 +126,7 @@ def play(policy: Path, motions: Path | None = None, commands: Path | None = None
         env = make_eval_env(cfg, [clip_path], pushes, 1, seed)
         te.play_clips(env, [0] * 100_000)
         env.reset(seed=seed)
-        act = load_controller(ckpt, cfg, env, walker=walker)
+        act = load_controller(ckpt, cfg, env, walker_run=walker_run)
         if steps is None and headless:  # the clip once (a command file: its rows)
             steps = len(rows) - 1 if rows is not None else int(round(load_motion(clip_path).duration_s / env.step_dt))
         return _run(env, act, rows, teleop, KeyQueue(script), headless, steps, record)

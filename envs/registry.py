@@ -23,7 +23,9 @@ class TaskSpec:
     """The task's typed settings (a dataclass; its defaults are the shipped recipe's)."""
     actor_groups: tuple[str, ...] | None = None
     """The observation groups a policy of this task may read (None: any); the other groups are
-    for the critic and for training labels."""
+    for the critic and for training labels. ``gait_clock`` (the time, as a gait clock) is there
+    only with ``task.observations.gait_clock_period_s``: a walker's, which the gate runs beside the
+    student."""
     summary: str = ""
 
 
@@ -31,10 +33,10 @@ TASKS: dict[str, TaskSpec] = {
     "CEER/G1Stand-v0": TaskSpec(make_stand_cfg, StandTaskCfg, summary="stand and balance"),
     "CEER/G1Track-v0": TaskSpec(make_track_cfg, TrackTaskCfg,
                                 summary="the teacher: track whole-body references under spring forces"),
-    "CEER/G1EERoot-v0": TaskSpec(make_track_cfg, TrackTaskCfg, actor_groups=("proprio", "command_ee"),
+    "CEER/G1EERoot-v0": TaskSpec(make_track_cfg, TrackTaskCfg, actor_groups=("proprio", "command_ee", "gait_clock"),
                                  summary="the student: the teacher's simulation, references and forces; the "
                                          "policy reads only proprioception and the 16-D EE-root command"),
-    "CEER/G1Walk-v0": TaskSpec(make_walk_cfg, WalkTaskCfg, actor_groups=("proprio", "command_ee"),
+    "CEER/G1Walk-v0": TaskSpec(make_walk_cfg, WalkTaskCfg, actor_groups=("proprio", "command_ee", "gait_clock"),
                                summary="the walker: walk and turn at sampled velocities given as EE-root "
                                        "commands, from the student's proprioception"),
 }

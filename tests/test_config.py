@@ -52,9 +52,11 @@ def test_no_force_ablation_turns_the_forces_off():
 
 @pytest.mark.parametrize("group, option", GROUP_OPTIONS)
 def test_every_config_composes(group, option):
-    # ablations and experiments are deltas of the tracking task's settings: on the teacher stage
+    # ablations and experiments are deltas of the tracking task's settings: on the teacher stage, but
+    # for an experiment that selects its own stage (experiment=gait_clock: the walker's)
     global_delta = group in ("ablation", "experiment")
-    cfg = _compose([TRACK_STAGE, f"{group}={option}"] if global_delta else [f"{group}={option}"])
+    own_stage = "override /stage" in (CONF / group / f"{option}.yaml").read_text()
+    cfg = _compose([TRACK_STAGE, f"{group}={option}"] if global_delta and not own_stage else [f"{group}={option}"])
     if group == "stage":
         assert cfg.stage.name == option
     elif not global_delta:  # global deltas have no key of their own

@@ -230,7 +230,14 @@ def test_the_command_gate_hands_travel_to_the_walker(walker_run, tmp_path):
 
     from ceer_envs.motion import save_motion
     from ceer_rl.deploy.contract import read_metadata
-    from ceer_rl.eval import evaluate_tracking, load_controller, load_tracking_run, make_eval_env, standing_clip
+    from ceer_rl.eval import (
+        evaluate_tracking,
+        gate_runs,
+        load_controller,
+        load_tracking_run,
+        make_eval_env,
+        standing_clip,
+    )
     from ceer_rl.export import export_onnx, gated_policy
     from ceer_rl.play import main as play_main
 
@@ -256,7 +263,7 @@ def test_the_command_gate_hands_travel_to_the_walker(walker_run, tmp_path):
     env.reset(seed=0)
     obs = env.observations()
     obs["command_ee"][:, 0] = [0.0, 0.1, 0.4]  # shares 0, 0.5, 1
-    runtime = load_controller(s_ckpt, s_cfg, env, walker=run)(obs)
+    runtime = load_controller(s_ckpt, s_cfg, env, walker_run=gate_runs(s_ckpt, s_cfg, run)[1])(obs)
     module, meta = gated_policy(student, run)
     with torch.no_grad():
         exported = module(torch.from_numpy(obs["proprio"]).float(), torch.from_numpy(obs["command_ee"]).float())
@@ -290,3 +297,82 @@ def test_a_gated_scorecard_runs_the_walking_lines_through_the_gate(walker_run, t
     log.clear()
     run_all(evals[:1], SHIPPED_STUDENT, out, 1, log=log.append)  # without the walker: not the same evaluation
     assert "done before" not in log[0]
+
+
+@pytest.fixture(scope="module")
+def clocked_walker_run(tmp_path_factory):
+    """A walker with the gait clock (``experiment=gait_clock``) of one iteration: its run folder."""
+    import subprocess
+    import sys
+
+    run = tmp_path_factory.mktemp("clocked") / "run"
+    train = [sys.executable, "-m", "ceer_rl.train", "stage=walker", "experiment=gait_clock", f"run_dir={run}",
+             "max_iterations=1", "env.num_envs=4", "env.sim_threads=1", "algo.num_steps_per_env=4",
+             "algo.actor.hidden_dims=[16]", "algo.critic.hidden_dims=[16]"]
+    proc = subprocess.run(train, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return run
+
+
+def test_a_clocked_walker_runs_alone_through_the_gate_and_in_its_graph(clocked_walker_run, tmp_path):
+    """A walker that reads the gait clock: evaluated alone in the student's task, gated in
+    ``ceer-eval``, exported with the clock as a third input whose graph acts as the runtime gate,
+    and run by the deployment loop, which computes the clock from its own time."""
+    import onnx
+    import torch
+
+    from ceer_envs.motion import save_motion
+    from ceer_rl.deploy.contract import StudentContract, read_metadata
+    from ceer_rl.deploy.sim2sim import sim2sim
+    from ceer_rl.eval import (
+        evaluate_tracking,
+        gate_runs,
+        load_controller,
+        load_tracking_run,
+        make_eval_env,
+        standing_clip,
+    )
+    from ceer_rl.export import export_onnx, gated_policy
+
+    run, student = clocked_walker_run, SHIPPED_STUDENT
+    forward = _command_file(tmp_path / "forward.csv", 0.3)
+    alone = evaluate_tracking(run, commands=[forward], pushes="off", episodes=1, num_envs=1)
+    assert alone["frames"] > 0
+    gated = evaluate_tracking(student, commands=[forward], pushes="off", episodes=1, num_envs=1, walker=run)
+    assert gated["walker_rate"] > 0.0
+
+    s_ckpt, s_cfg = load_tracking_run(student)
+    cfg, walker_run = gate_runs(s_ckpt, s_cfg, run)
+    assert cfg.task.observations.gait_clock_period_s == 0.8 and "gait_clock_period_s" not in s_cfg.task.observations
+    clip = save_motion(standing_clip(np.full(100, 0.757), "stand"), tmp_path / "stand.npz")
+    env = make_eval_env(cfg, [clip], "off", 3, 0)
+    env.reset(seed=0)
+    for _ in range(7):  # the clock at 0.14 s
+        env.step(np.zeros((3, 29)))
+    obs = env.observations()
+    obs["command_ee"][:, 0] = [0.0, 0.1, 0.4]  # shares 0, 0.5, 1
+    runtime = load_controller(s_ckpt, cfg, env, walker_run=walker_run)(obs)
+    module, meta = gated_policy(student, run)
+    assert meta["inputs"]["gait_clock"] == [1, 2] and meta["gait_clock_period_s"] == 0.8
+    with torch.no_grad():
+        exported = module(*(torch.from_numpy(obs[k]).float() for k in ("proprio", "command_ee", "gait_clock")))
+    np.testing.assert_allclose(exported.numpy(), runtime, atol=1e-5)
+    obs["gait_clock"] *= -1.0  # half a period on: the walker acts otherwise, the student alike
+    with torch.no_grad():
+        shifted = module(*(torch.from_numpy(obs[k]).float() for k in ("proprio", "command_ee", "gait_clock")))
+    np.testing.assert_allclose(shifted.numpy()[0], exported.numpy()[0], atol=1e-6)
+    assert np.abs(shifted.numpy()[2] - exported.numpy()[2]).max() > 1e-4
+
+    out = export_onnx(student, tmp_path / "gated.onnx", walker=run)
+    assert out["max_abs_diff"] <= 1e-5
+    assert [i.name for i in onnx.load(str(tmp_path / "gated.onnx")).graph.input] == ["proprio", "command_ee",
+                                                                                     "gait_clock"]
+    assert read_metadata(tmp_path / "gated.onnx")["gait_clock_period_s"] == 0.8
+    assert StudentContract.read(tmp_path / "gated.onnx").gait_clock_period_s == 0.8
+    result = sim2sim(tmp_path / "gated.onnx", commands=[forward], pushes="off", episodes=1)
+    assert result["episodes"] == 1 and "root_disp_err_m" in result
+    # a contract whose clock input and period disagree is refused, naming both
+    meta = read_metadata(tmp_path / "gated.onnx")
+    del meta["gait_clock_period_s"]
+    with pytest.raises(ValueError, match="'inputs' has 'gait_clock' but 'gait_clock_period_s' is None"):
+        StudentContract.from_metadata(meta, tmp_path / "gated.onnx")

@@ -12,10 +12,16 @@ from pathlib import Path
 
 import numpy as np
 
+from ceer_envs.mdp.gait import GAIT_CLOCK
+
 METADATA_KEYS = ("ceer_format", "joint_names", "default_joint_pos_rad", "action_scale_rad", "action_clip",
                  "kp_nm_rad", "kd_nms_rad", "effort_limit_nm", "observation_layout", "command_columns",
                  "command_root_horizon_s", "policy_hz", "physics_hz", "inputs", "outputs")
 """Every key an exported file carries (a deployment refuses a file that lacks one)."""
+OPTIONAL_KEYS = ("gate", "gait_clock_period_s")
+"""Keys a gated file adds (``ceer-export onnx --walker``): the gate's settings, and the period (s) of
+the gait clock a clocked walker reads as the input ``gait_clock``."""
+
 FORMAT = "ceer-student-onnx/1"
 PER_JOINT_KEYS = ("default_joint_pos_rad", "action_scale_rad", "kp_nm_rad", "kd_nms_rad", "effort_limit_nm")
 
@@ -36,7 +42,7 @@ def read_metadata(path: Path) -> dict:
     if missing:
         raise ValueError(f"{path}: no CEER metadata key(s) {missing} (a file written by `ceer-export onnx` is needed)")
     out = {}
-    for k in METADATA_KEYS:
+    for k in METADATA_KEYS + tuple(k for k in OPTIONAL_KEYS if k in props):
         try:
             out[k] = json.loads(props[k])
         except json.JSONDecodeError:
@@ -63,6 +69,9 @@ class StudentContract:
     command_root_horizon_s: float
     policy_hz: int
     physics_hz: int
+    gait_clock_period_s: float = 0.0
+    """The period (s) of the graph's input ``gait_clock``, (sin, cos) of 2 pi t / period at the time
+    t since the controller started; 0: the graph has no such input."""
 
     @classmethod
     def read(cls, path: Path) -> StudentContract:
@@ -97,10 +106,16 @@ class StudentContract:
             stop = t["stop"]
         if stop != dim:
             raise ValueError(f"{path}: metadata 'observation_layout' covers {stop} values, 'inputs' says {dim}")
+        period = float(meta.get("gait_clock_period_s", 0.0))
+        if (GAIT_CLOCK in meta["inputs"]) != (period > 0):
+            raise ValueError(f"{path}: metadata 'inputs' {'has' if GAIT_CLOCK in meta['inputs'] else 'lacks'} "
+                             f"{GAIT_CLOCK!r} but 'gait_clock_period_s' is {meta.get('gait_clock_period_s')}; "
+                             "expected both (a clocked walker's gate) or neither")
         return cls(path=path, joint_names=joints, default_joint_pos_rad=arrays["default_joint_pos_rad"],
                    action_scale_rad=arrays["action_scale_rad"], action_clip=float(meta["action_clip"]),
                    kp_nm_rad=arrays["kp_nm_rad"], kd_nms_rad=arrays["kd_nms_rad"],
                    effort_limit_nm=arrays["effort_limit_nm"], proprio_layout=layout, proprio_dim=dim,
                    command_columns=tuple(meta["command_columns"]),
                    command_root_horizon_s=float(meta["command_root_horizon_s"]),
-                   policy_hz=int(meta["policy_hz"]), physics_hz=int(meta["physics_hz"]))
+                   policy_hz=int(meta["policy_hz"]), physics_hz=int(meta["physics_hz"]),
+                   gait_clock_period_s=period)

@@ -44,6 +44,7 @@ from ceer_envs.atomic import write_json_atomic
 from ceer_envs.command import COLUMNS, hand_targets_w
 from ceer_envs.mdp.events import draw_kick
 from ceer_envs.mdp.forces import POINT_SITES, ForceCfg, SpringField, point_wrenches
+from ceer_envs.mdp.gait import GAIT_CLOCK, gait_clock_features
 from ceer_envs.mdp.tracking import pelvis_height_deviates, pelvis_tilt_deviates
 from ceer_envs.tasks.track_cfg import FALL_TERMS, TrackTerminationsCfg
 from ceer_envs.tasks.track_eval import (
@@ -70,7 +71,8 @@ _UNSTABLE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN
 
 
 class OnnxStudent:
-    """The exported student on onnxruntime, one thread: (proprio (1, D), command (16,)) -> action (29,)."""
+    """The exported student on onnxruntime, one thread: (proprio (1, D), command (16,)[, gait clock
+    (2,)]) -> action (29,)."""
 
     def __init__(self, path: Path) -> None:
         import onnxruntime as ort
@@ -80,10 +82,11 @@ class OnnxStudent:
         options.inter_op_num_threads = 1
         self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
 
-    def __call__(self, proprio: np.ndarray, command: np.ndarray) -> np.ndarray:
-        out = self.session.run(["actions"], {"proprio": proprio.astype(np.float32),
-                                             "command_ee": command.reshape(1, -1).astype(np.float32)})[0]
-        return out[0]
+    def __call__(self, proprio: np.ndarray, command: np.ndarray, clock: np.ndarray | None = None) -> np.ndarray:
+        feeds = {"proprio": proprio.astype(np.float32), "command_ee": command.reshape(1, -1).astype(np.float32)}
+        if clock is not None:
+            feeds[GAIT_CLOCK] = clock.reshape(1, -1).astype(np.float32)
+        return self.session.run(["actions"], feeds)[0][0]
 
 
 @dataclass(frozen=True)
@@ -121,6 +124,11 @@ class Sim2Sim:
         self.kp_imp = np.array(ForceCfg().impedance_kp_n_m)
         self.terminations = TrackTerminationsCfg()
 
+    def clock(self, time_s: float) -> np.ndarray | None:
+        """The graph's ``gait_clock`` input at ``time_s`` since the episode began; None without one."""
+        period = self.contract.gait_clock_period_s
+        return gait_clock_features(np.array(time_s), period) if period else None
+
     def point_pos_w(self) -> np.ndarray:
         """The push points (left hand, right hand, torso) now, world frame. Shape: (1, 3, 3)"""
         return self.plant.data.site_xpos[self.point_sites][None].copy()
@@ -147,7 +155,7 @@ class Sim2Sim:
         obs = self.observer.reset(plant.sense(self.noise, rng))
         k = 0
         while True:
-            action = self.policy(obs, ref.command)
+            action = self.policy(obs, ref.command, self.clock(k * self.dt))
             self.observer.act(action)
             target = plant.joint_target(action)
             kicked = False

@@ -111,6 +111,7 @@ task:
     action_history: 2
     imu_history: 25
     noise: true
+    gait_clock_period_s: 0.0
     ref_root: false
   episode_length_s: 10.0
 algo:

@@ -78,11 +78,17 @@ class ObservationsCfg:
     """Steps of the pelvis accelerometer's reading in ``proprio`` (0: not observed)."""
     noise: bool = True
     """Each term's Gaussian noise (off for evaluation)."""
+    gait_clock_period_s: float = 0.0
+    """Period (s) of the gait clock in group ``gait_clock`` (``ceer_envs.mdp.gait``: (sin, cos) of
+    the episode's time over it), which a walker trained with one reads; 0: no clock."""
 
     def __post_init__(self) -> None:
         for name in ("joint_pos_history", "action_history"):
             if getattr(self, name) < 1:
                 raise ValueError(f"task.observations.{name}: {getattr(self, name)}; expected at least 1")
+        if self.gait_clock_period_s < 0:
+            raise ValueError(f"task.observations.gait_clock_period_s: {self.gait_clock_period_s}; expected 0 "
+                             "(no clock) or a positive period (s)")
         if self.imu_history < 0:
             raise ValueError(f"task.observations.imu_history: {self.imu_history}; expected 0 (no accelerometer) "
                              "or more steps")

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 from ceer_envs import mirror as mir
 from ceer_envs.env_cfg import EnvCfg, IntervalEvent
-from ceer_envs.mdp import events
+from ceer_envs.mdp import events, gait
 from ceer_envs.mdp import observations as obs
 from ceer_envs.mdp import rewards as rew
 from ceer_envs.mdp import terminations as term
@@ -72,7 +72,8 @@ def make_stand_cfg(cfg: StandTaskCfg | None = None) -> EnvCfg:
         "tilted": TerminationTerm(term.bad_orientation, params={"max_tilt_rad": 1.0}),
     }
     return EnvCfg(
-        observations={"proprio": proprio, "privileged": privileged},
+        observations={"proprio": proprio, "privileged": privileged,
+                      **gait.clock_groups(cfg.observations.gait_clock_period_s)},
         rewards=rewards,
         terminations=terminations,
         reset=Term(events.reset_default_pose, params={"joint_pos_noise_rad": 0.1, "root_vel_noise": 0.1}),

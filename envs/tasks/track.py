@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from ceer_envs import mirror as mir
 from ceer_envs.env_cfg import EnvCfg, IntervalEvent
-from ceer_envs.mdp import events
+from ceer_envs.mdp import events, gait
 from ceer_envs.mdp import observations as obs
 from ceer_envs.mdp import rewards as rew
 from ceer_envs.mdp import terminations as term
@@ -105,7 +105,7 @@ def make_track_cfg(cfg: TrackTaskCfg | None = None) -> EnvCfg:
                                                 {"max_speed_xy": cfg.pushes.speed_m_s})
     return EnvCfg(
         observations={"proprio": proprio, "ref_joints": ref_joints, "privileged": privileged,
-                      "command_ee": command},
+                      "command_ee": command, **gait.clock_groups(ob.gait_clock_period_s)},
         rewards=rewards,
         terminations=terminations,
         reset=Term(trk.reset_from_motion),

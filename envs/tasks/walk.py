@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 from ceer_envs import mirror as mir
 from ceer_envs.env_cfg import EnvCfg, IntervalEvent
-from ceer_envs.mdp import events
+from ceer_envs.mdp import events, gait
 from ceer_envs.mdp import locomotion as loco
 from ceer_envs.mdp import observations as obs
 from ceer_envs.mdp import rewards as rew
@@ -62,6 +62,11 @@ class WalkRewardsCfg(RewardWeights):
     torque: float = -1.0e-5
     joint_limit: float = -5.0
     undesired_contacts: float = -1.0
+    gait_contact: float = 0.0
+    """Paid per foot whose contact matches the gait clock's schedule while the command travels
+    (``task.gait``; 0 without the clock)."""
+    gait_leg_pattern: float = 0.0
+    """Paid for the legs following the clock's swing pattern while the command travels."""
     alive: float = 2.0
     """Paid per second alive: above the regularisers' cost of a clumsy start, so that living pays."""
     termination: float = -200.0
@@ -76,16 +81,25 @@ class WalkTaskCfg:
     randomization: RandomizationCfg = field(default_factory=RandomizationCfg)
     observations: ObservationsCfg = field(default_factory=lambda: ObservationsCfg(imu_history=25))
     """The student's ``proprio`` (the pelvis accelerometer's last 25 readings included)."""
+    gait: gait.GaitCfg = field(default_factory=gait.GaitCfg)
+    """The schedule the gait rewards pay for (``ceer_envs.mdp.gait``), on the clock of
+    ``observations.gait_clock_period_s``."""
     episode_length_s: float = 20.0
 
     def __post_init__(self) -> None:
         if not self.episode_length_s > 0:
             raise ValueError(f"task.episode_length_s: {self.episode_length_s}; expected a positive length (s)")
+        paid = [k for k in ("gait_contact", "gait_leg_pattern") if getattr(self.rewards, k) != 0.0]
+        if paid and not self.observations.gait_clock_period_s:
+            raise ValueError(f"task.rewards.{paid[0]}: {getattr(self.rewards, paid[0])} without a gait clock; the "
+                             "gait rewards follow a clock the policy must read (task.observations.gait_clock_period_s: "
+                             "a period in s)")
 
 
 def make_walk_cfg(cfg: WalkTaskCfg | None = None) -> EnvCfg:
     """The walking task's env config from its typed settings."""
     cfg = cfg or WalkTaskCfg()
+    clock_s = cfg.observations.gait_clock_period_s
     privileged = {
         "root_lin_vel_b": ObsTerm(obs.root_lin_vel_b, mirror=mir.vectors),
         "root_height": ObsTerm(obs.root_height, mirror=mir.identity),
@@ -114,6 +128,9 @@ def make_walk_cfg(cfg: WalkTaskCfg | None = None) -> EnvCfg:
         "torque": Term(rew.torque_l2, weight=-1e-5),
         "joint_limit": Term(rew.joint_limit_l1, weight=-5.0),
         "undesired_contacts": Term(trk.undesired_contacts, weight=-1.0),
+        "gait_contact": Term(gait.gait_contact_match, weight=0.0,
+                             params={"period_s": clock_s, "stance_share": cfg.gait.stance_share}),
+        "gait_leg_pattern": Term(gait.gait_leg_pattern_exp, weight=0.0, params={"period_s": clock_s, "cfg": cfg.gait}),
         "alive": Term(rew.alive, weight=2.0),
         "termination": Term(rew.terminated, weight=-200.0),
     }
@@ -133,9 +150,11 @@ def make_walk_cfg(cfg: WalkTaskCfg | None = None) -> EnvCfg:
     if cfg.pushes.speed_m_s > 0:
         evts[events.PUSH_EVENT] = IntervalEvent(events.push_root, cfg.pushes.interval_s,
                                                 {"max_speed_xy": cfg.pushes.speed_m_s})
+    observations = {"proprio": proprio_group(cfg.observations),
+                    "command_ee": {"command_ee": ObsTerm(vcmd.command_ee, mirror=mir.ee_root_command)},
+                    "privileged": privileged, **gait.clock_groups(clock_s)}
     return EnvCfg(
-        observations={"proprio": proprio_group(cfg.observations), "command_ee": {
-            "command_ee": ObsTerm(vcmd.command_ee, mirror=mir.ee_root_command)}, "privileged": privileged},
+        observations=observations,
         rewards=rewards,
         terminations=terminations,
         reset=Term(events.reset_default_pose, params={"joint_pos_noise_rad": 0.1, "root_vel_noise": 0.1}),

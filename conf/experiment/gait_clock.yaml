@@ -1,0 +1,34 @@
+# @package _global_
+# The walker with a gait clock (ceer_envs.mdp.gait): the policy reads the clock's (sin, cos), and
+# while the command travels it is paid for feet that keep the clock's contact schedule (0.8-s
+# steps, each foot down for 60% of its cycle) and for legs that follow its swing pattern. Without
+# it the walker stood or shuffled for 3,125 iterations and never found a step
+# (docs/experiments/2026-12-24-walker-from-scratch.md). From scratch (the actor's input changes);
+# being measured, not yet the stage's default. It selects stage=walker itself.
+defaults:
+  - override /stage: walker
+
+task:
+  observations: {gait_clock_period_s: 0.8}
+  rewards: {gait_contact: 1.0, gait_leg_pattern: 1.5}
+algo:
+  obs_groups:
+    actor: [proprio, command_ee, gait_clock]
+    critic: [proprio, command_ee, privileged, gait_clock]
+run_name: gait_clock
+# The stage's schedule on the task's tracking weights (3, 1.5) from the start: the clock's rewards
+# are what should make travelling pay more than standing.
+schedule:
+  - start: 0
+    set:
+      task: {command: {lin_vel_x_m_s: [-0.5, 1.0], yaw_rate_rad_s: [-1.0, 1.0]}}
+      algo: {algorithm: {entropy_coef: 0.005}}
+  - start: 1500
+    set:
+      task: {command: {lin_vel_x_m_s: [-1.0, 1.2]}}
+      algo: {algorithm: {entropy_coef: 0.005}}
+  - start: 2500
+    set:
+      task: {command: {lin_vel_x_m_s: [-1.0, 1.2]}}
+  - start: 3500
+    set: {}
