@@ -26,6 +26,8 @@
                                                           (policies on the same episodes, seeds pooled;
                                                            resumable: ceer_rl.compare)
   ceer-eval bins --policy PATH [--top N] [--out DIR]       (where a run starts its episodes)
+  ceer-eval gait --policy WALKER [--commands VX,VY,YAW_RATE...] [--seconds T] [--out DIR]
+                                                          (a walker on held commands: ceer_rl.gait_report)
   ceer-eval pull --policy PATH --motions CLIP [--point torso|left_hand|right_hand] [--force-n F]
                  [--on-s T0] [--off-s T1] [--directions K] [--per-direction M] [--out DIR]
                                                           (a known push: falls per direction)
@@ -449,6 +451,16 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--policy", type=Path, required=True)
     b.add_argument("--top", type=int, default=10, help="clips listed, by share of episodes")
     b.add_argument("--out", type=Path, default=None, help="also write DIR/bins.json")
+    g = sub.add_parser("gait", help="a walker's gait on held commands: speed reached, single support, cadence, "
+                                    "foot clearance, falls")
+    g.add_argument("--policy", type=Path, required=True, help="a walker run (stage=walker) or checkpoint")
+    g.add_argument("--commands", nargs="+", default=None, metavar="VX,VY,YAW_RATE",
+                   help="commands held, one world each (m/s, m/s, rad/s; default: standing, forward 0.5 and 1, "
+                        "backward 0.5, left 0.3, turning +-0.8)")
+    g.add_argument("--seconds", type=float, default=6.0, help="each command is held this long")
+    g.add_argument("--settle-s", type=float, default=1.0, help="not counted from the start")
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--out", type=Path, default=None, help="also write DIR/gait.json")
     q = sub.add_parser("pull", help="a known horizontal push at one point: in which directions the policy falls")
     q.add_argument("--policy", type=Path, required=True)
     q.add_argument("--motions", type=Path, required=True, help="one clip (npz)")
@@ -468,6 +480,8 @@ def main(argv: list[str] | None = None) -> int:
         return _bins_main(args)
     if args.cmd == "pull":
         return _pull_main(args)
+    if args.cmd == "gait":
+        return _gait_main(args)
     if args.cmd == "estimators":
         from ceer_rl.estimators_report import estimator_errors, format_estimators
 
@@ -541,6 +555,16 @@ def _pull_main(args) -> int:
                          args.directions, args.per_direction, args.seed)
 
     return _report(compute, format_pull, None if args.out is None else args.out / "pull.json")
+
+
+def _gait_main(args) -> int:
+    from ceer_rl.gait_report import DEFAULT_COMMANDS, format_gait, gait_report, parse_command
+
+    def compute():
+        commands = DEFAULT_COMMANDS if args.commands is None else tuple(parse_command(c) for c in args.commands)
+        return gait_report(args.policy, commands, args.seconds, args.settle_s, args.seed)
+
+    return _report(compute, format_gait, None if args.out is None else args.out / "gait.json")
 
 
 def _bins_main(args) -> int:

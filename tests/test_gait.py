@@ -13,6 +13,7 @@ from ceer_envs.mdp import locomotion as loco
 from ceer_envs.mdp import velocity_command as vcmd
 from ceer_envs.registry import make_vec_env
 from ceer_envs.tasks.walk import WalkTaskCfg
+from ceer_rl.gait_report import gait_statistics
 from ceer_robots.g1 import JOINT_NAMES
 
 WALK = "CEER/G1Walk-v0"
@@ -123,3 +124,23 @@ def test_the_gait_rewards_pay_the_schedule_while_travelling():
 def test_bad_gait_settings_are_named(task, words):
     with pytest.raises(ValueError, match=words.replace("[", r"\[").replace(")", r"\)").replace(".", r"\.")):
         make_vec_env(WALK, num_envs=1, seed=0, nthread=1, task=task)
+
+
+def test_gait_statistics_of_a_hand_made_gait():
+    """0.8-s cycles at 50 Hz: each foot down for 24 of 40 steps, the right half a cycle behind, so
+    both are down for 2 x 4 steps of each cycle and one for the other 32: 0.8 single support, no
+    flight, and one touchdown per foot per cycle."""
+    dt, n = 0.02, 80
+    k = np.arange(n)
+    left = (k % 40) < 24
+    right = ((k + 20) % 40) < 24
+    contact = np.stack([left, right], axis=1)
+    clearance = np.where(contact, 0.0, 0.05)
+    clearance[30, 0] = 0.09  # the peak of one swing
+    velocity = np.tile([0.5, 0.0, 0.1], (n, 1))
+    stats = gait_statistics(contact, clearance, velocity, dt)
+    assert stats["seconds"] == 1.6 and stats["vx_m_s"] == 0.5 and stats["yaw_rate_rad_s"] == 0.1
+    assert stats["single_support_share"] == 0.8 and stats["flight_share"] == 0.0
+    # touchdowns: the left lands at k = 40 (one), the right at 20 and 60 (two): 1.5 per foot over 1.6 s
+    assert stats["touchdowns_per_s_per_foot"] == round(1.5 / 1.6, 3)
+    assert stats["peak_clearance_m"] == 0.09

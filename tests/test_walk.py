@@ -376,3 +376,25 @@ def test_a_clocked_walker_runs_alone_through_the_gate_and_in_its_graph(clocked_w
     del meta["gait_clock_period_s"]
     with pytest.raises(ValueError, match="'inputs' has 'gait_clock' but 'gait_clock_period_s' is None"):
         StudentContract.from_metadata(meta, tmp_path / "gated.onnx")
+
+
+def test_the_gait_report_holds_each_command(walker_run, tmp_path):
+    """``ceer-eval gait``: one world per held command, the walker's own task without pushes; what it
+    reports of each; a bad command or a policy that is not a walker is refused by name."""
+    from ceer_rl.eval import main as eval_main
+    from ceer_rl.gait_report import gait_report, parse_command
+
+    result = gait_report(walker_run, ((0.0, 0.0, 0.0), (0.4, 0.0, 0.0)), seconds=1.2, settle_s=0.2)
+    assert [r["command"] for r in result["commands"]] == [[0.0, 0.0, 0.0], [0.4, 0.0, 0.0]]
+    for r in result["commands"]:
+        assert r["fell_at_s"] is None or 0.0 < r["fell_at_s"] <= 1.2
+        if r["seconds"]:
+            assert 0.0 <= r["single_support_share"] + r["flight_share"] <= 1.0
+    with pytest.raises(ValueError, match=r"--commands '0.5,0': expected VX,VY,YAW_RATE"):
+        parse_command("0.5,0")
+    with pytest.raises(ValueError, match=r"expected a walker"):
+        gait_report(SHIPPED_STUDENT, seconds=1.0, settle_s=0.1)
+    assert eval_main(["gait", "--policy", str(walker_run), "--commands", "0.3,0,0", "--seconds", "1",
+                      "--settle-s", "0.2", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "gait.json").is_file()
+    assert eval_main(["gait", "--policy", str(walker_run), "--commands", "fast"]) == 1
