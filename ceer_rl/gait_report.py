@@ -85,14 +85,14 @@ def gait_report(policy: Path, commands: tuple[tuple[float, float, float], ...] =
     comp.velocity[:] = np.asarray(commands, dtype=float)
     comp.root_z_m[:] = comp.standing_command[2]
     comp.hands[:] = comp.standing_command[vcmd.HAND_COLUMNS]
-    env._compute_obs(None)  # the held commands in the first observation
     act = load_policy(ckpt, env, runner_cfg(cfg))
     feet_ids = _ids(env, FEET_BODIES)
     steps, settle = int(round(seconds / env.step_dt)), int(round(settle_s / env.step_dt))
     contact, clearance, velocity = (np.zeros((steps, n, k)) for k in (2, 2, 3))
     fell_at = np.full(n, np.nan)
     for k in range(steps):
-        env.step_inplace(act(env.observations()))
+        # the held command (the first observation still shows the one drawn at the reset)
+        env.step_inplace(act({**env.observations(), "command_ee": comp.command_ee().astype(np.float32)}))
         newly = env.terminated & np.isnan(fell_at)
         fell_at[newly] = round((k + 1) * env.step_dt, 3)
         contact[k] = feet.contact

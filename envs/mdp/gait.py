@@ -13,6 +13,7 @@ stands still nothing here pays. The policy reads the clock as (sin, cos) of 2 pi
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -106,6 +107,7 @@ def leg_pattern_targets(env: CeerVectorEnv, period_s: float, cfg: GaitCfg) -> np
     return target
 
 
+@functools.cache
 def _leg_ids() -> np.ndarray:
     return np.array([JOINT_NAMES.index(n) for n in LEG_JOINTS])
 
