@@ -1,7 +1,9 @@
 """A command gate: the student controls while its root command is still, the walker while it travels.
 
 Both policies read the same ``proprio`` and ``command_ee`` (the walker trains in the student's
-format, ``stage=walker``), so one env's observations drive either. The gate reads only the command:
+format, ``stage=walker``), so one env's observations drive either; a walker with a gait clock also
+reads ``gait_clock`` (the time), which the student's env then gives too (:func:`with_walker_clock`).
+The gate reads only the command:
 the walker's share of the action is a ramp of the root part's travel over the command's 1-s horizon
 (``root_x``, ``root_y``: m) and of its turn (``root_yaw``: rad), each from 0 at the low end of its
 band to 1 at the high end, the larger of the two:
@@ -13,7 +15,7 @@ A command file's root part shrinks as its clip slows down (it is the next second
 walker is told to slow before it hands back, and the student takes over a robot that is standing.
 Being a function of the current command only, the gate has no state: the exported graph of both
 policies and the gate (:class:`GatedActions`, ``ceer-export onnx --walker``) needs no more inputs
-than either.
+than either (a clocked walker's clock among them).
 """
 
 from __future__ import annotations
