@@ -338,7 +338,7 @@ def make_runner(env: CeerVectorEnv, train_cfg: dict, log_dir: Path | None,
             raise ValueError(f"algo.obs_groups.{policy_set}: {list(groups)} reads {leaked}, which this task keeps "
                              f"from its policy; expected some of {list(allowed)}")
     with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
-        runner = CeerRunner(RslVecEnv(env), resolve_unsensed_terms(train_cfg, env),
+        runner = CeerRunner(RslVecEnv(env), resolve_gait_prior(resolve_unsensed_terms(train_cfg, env), env),
                             log_dir=str(log_dir) if log_dir else None, device="cpu")
     if learner_threads is not None:
         runner.alg.update = _with_torch_threads(runner.alg.update, learner_threads or (os.cpu_count() or 1))
@@ -367,6 +367,31 @@ def resolve_unsensed_terms(train_cfg: dict, env: CeerVectorEnv) -> dict:
         raise ValueError(f"algo.actor.unsensed_terms: {unknown} are not terms of the groups the estimators "
                          f"rebuild ({', '.join(ESTIMATOR_INPUTS)}); expected some of {list(positions)}")
     actor["unsensed_index"] = [i for n in names for i in positions[n]]
+    return cfg
+
+
+def resolve_gait_prior(train_cfg: dict, env: CeerVectorEnv) -> dict:
+    """A copy of ``train_cfg`` whose gait-prior actor (``ceer_rl.gait_prior:GaitPriorActor``) gets,
+    from its ``gait_prior`` (``swing_amplitude_rad``, ``stance_share``: the task's ``task.gait``),
+    each foot's actions at the peak of its swing (``swing_action``) in ``env``'s action units."""
+    from ceer_envs.mdp.gait import swing_offsets_rad
+
+    cfg = copy.deepcopy(train_cfg)
+    actor = cfg.get("actor", {})
+    prior = actor.pop("gait_prior", None)
+    is_prior_actor = str(actor.get("class_name", "")).endswith("GaitPriorActor")
+    if prior is None:
+        if is_prior_actor:
+            raise ValueError("algo.actor: GaitPriorActor needs gait_prior: {swing_amplitude_rad, stance_share}")
+        return cfg
+    if not is_prior_actor:
+        raise ValueError(f"algo.actor.gait_prior is for ceer_rl.gait_prior:GaitPriorActor; this actor is "
+                         f"{actor.get('class_name')}")
+    if sorted(prior) != ["stance_share", "swing_amplitude_rad"]:
+        raise ValueError(f"algo.actor.gait_prior: {dict(prior)}; expected swing_amplitude_rad (rad) and "
+                         "stance_share (a share of the cycle)")
+    actor["swing_action"] = (swing_offsets_rad(float(prior["swing_amplitude_rad"])) / env.action_scale).tolist()
+    actor["stance_share"] = float(prior["stance_share"])
     return cfg
 
 

@@ -343,7 +343,7 @@ def test_a_clocked_walker_runs_alone_through_the_gate_and_in_its_graph(clocked_w
 
     s_ckpt, s_cfg = load_tracking_run(student)
     cfg, walker_run = gate_runs(s_ckpt, s_cfg, run)
-    assert cfg.task.observations.gait_clock_period_s == 0.8 and "gait_clock_period_s" not in s_cfg.task.observations
+    assert cfg.task.observations.gait_clock_period_s == 0.8 and not s_cfg.task.observations.get("gait_clock_period_s")
     clip = save_motion(standing_clip(np.full(100, 0.757), "stand"), tmp_path / "stand.npz")
     env = make_eval_env(cfg, [clip], "off", 3, 0)
     env.reset(seed=0)

@@ -1,20 +1,24 @@
 # @package _global_
-# The walker with a gait clock (ceer_envs.mdp.gait): the policy reads the clock's (sin, cos), and
-# while the command travels it is paid for feet that keep the clock's contact schedule (0.8-s
-# steps, each foot down for 60% of its cycle) and for legs that follow its swing pattern. Without
-# it the walker stood or shuffled for 3,125 iterations and never found a step
-# (docs/experiments/2026-12-24-walker-from-scratch.md). From scratch (the actor's input changes);
-# being measured, not yet the stage's default. It selects stage=walker itself.
+# The walker with a gait clock (ceer_envs.mdp.gait) and its swing pattern built into the actor
+# (ceer_rl.gait_prior): the policy reads the clock's (sin, cos); while the command travels its
+# mean action is the clock's swing pattern (0.8-s cycles, each foot down for 60% of its cycle)
+# plus what the MLP adds, and it is paid for feet that keep the clock's contact schedule and legs
+# near the pattern. On the rewards alone, without the pattern in the actor, it stood for 755
+# iterations and did not step (docs/experiments/2026-12-24-gait-clock.md). From scratch (the
+# actor's input changes); being measured, not yet the stage's default. It selects stage=walker.
 defaults:
   - override /stage: walker
 
 task:
   observations: {gait_clock_period_s: 0.8}
-  rewards: {gait_contact: 1.0, gait_leg_pattern: 1.5}
+  rewards: {gait_contact: 1.0, gait_leg_pattern: 0.5}
 algo:
   obs_groups:
     actor: [proprio, command_ee, gait_clock]
     critic: [proprio, command_ee, privileged, gait_clock]
+  actor:
+    class_name: ceer_rl.gait_prior:GaitPriorActor
+    gait_prior: {swing_amplitude_rad: '${task.gait.swing_amplitude_rad}', stance_share: '${task.gait.stance_share}'}
 run_name: gait_clock
 # The stage's schedule on the task's tracking weights (3, 1.5) from the start: the clock's rewards
 # are what should make travelling pay more than standing.

@@ -96,15 +96,21 @@ def episode_time_s(env: CeerVectorEnv) -> np.ndarray:
     return env.episode_length * env.step_dt
 
 
+def swing_offsets_rad(amplitude_rad: float) -> np.ndarray:
+    """Each foot's (left, right) joint offsets at the peak of its swing (``JOINT_NAMES`` order,
+    rad): ``amplitude_rad`` times ``SWING_PATTERN`` on its leg's swing joints. Shape: (2, 29)"""
+    out = np.zeros((2, len(JOINT_NAMES)))
+    for foot, names in enumerate(LEG_SWING_JOINTS):
+        out[foot, [JOINT_NAMES.index(n) for n in names]] = amplitude_rad * SWING_PATTERN
+    return out
+
+
 def leg_pattern_targets(env: CeerVectorEnv, period_s: float, cfg: GaitCfg) -> np.ndarray:
     """The 12 leg joints' positions the swing pattern asks for (``LEG_JOINTS`` order, rad): the
     default pose plus each swinging leg's offsets. Shape: (N, 12)"""
     lift = swing_lift(episode_time_s(env), period_s, cfg.stance_share)
-    target = np.tile(env.default_joint_pos[_leg_ids()], (env.num_envs, 1))
-    for foot, names in enumerate(LEG_SWING_JOINTS):
-        cols = [LEG_JOINTS.index(n) for n in names]
-        target[:, cols] += cfg.swing_amplitude_rad * lift[:, foot, None] * SWING_PATTERN
-    return target
+    offsets = lift @ swing_offsets_rad(cfg.swing_amplitude_rad)
+    return (env.default_joint_pos + offsets)[:, _leg_ids()]
 
 
 @functools.cache

@@ -1,0 +1,137 @@
+"""A walker's actor with the gait clock's swing pattern built in: a trajectory generator plus a
+learnt residual (after PMTG: Iscen et al., "Policies Modulating Trajectory Generators", 2018).
+
+The actor's mean action is ``MLP(obs) + prior``. The prior is, while the command travels, the
+swing pattern of ``ceer_envs.mdp.gait`` in action units: each foot's swing lift (a half sine over
+its swing, 0 in stance) times its leg's joint offsets at the peak of the swing, divided by the
+env's action scale. So an untrained walker already lifts its feet in the clock's rhythm, and the
+policy learns to balance and steer on top of a step rather than to find a step from a stance
+(docs/experiments/2026-12-24-gait-clock.md: on the clock's rewards alone it did not).
+
+The prior reads the raw ``gait_clock`` (sin, cos of 2 pi phase) and the root part of the raw
+``command_ee`` (it travels where root x, y or yaw is not 0, as the walking task's command does
+exactly where its velocity is not 0). It has no parameters; its joint offsets and the stance
+share are the config's (``algo.actor.gait_prior``, resolved against the env by
+``ceer_rl.rsl_adapter.resolve_gait_prior``). Its ONNX form (:meth:`GaitPriorActor.as_onnx`) adds
+the same prior, so exports, the gate and the deployment loop take it as any walker's actor.
+
+Like ``ceer_rl.rsl_adapter``, this module reaches into rsl-rl (a subclass of its ``MLPModel``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn as nn
+from rsl_rl.models import MLPModel
+from tensordict import TensorDict
+
+from ceer_envs.command import COLUMNS
+from ceer_envs.mdp.gait import GAIT_CLOCK
+
+COMMAND = "command_ee"
+TRAVEL_COLUMNS = tuple(COLUMNS.index(c) for c in ("root_x", "root_y", "root_yaw"))
+"""The command's columns whose being non-zero means it travels (its root's motion)."""
+STILL_TOLERANCE = 1e-6
+"""|root motion| up to which the command stands still (m over the horizon, rad)."""
+
+
+def swing_lift_of_clock(clock: torch.Tensor, stance_share: float) -> torch.Tensor:
+    """Each foot's (left, right) swing lift from the clock's (sin, cos): sin(pi s), s its progress
+    through its swing, 0 in stance (``ceer_envs.mdp.gait.swing_lift`` of the clock's time).
+    Shape: (N, 2)"""
+    phase = torch.remainder(torch.atan2(clock[..., 0], clock[..., 1]) / (2.0 * math.pi), 1.0)
+    feet = torch.stack([phase, torch.remainder(phase + 0.5, 1.0)], dim=-1)
+    progress = torch.clamp((feet - stance_share) / (1.0 - stance_share), 0.0, 1.0)
+    return torch.where(feet >= stance_share, torch.sin(math.pi * progress), torch.zeros_like(feet))
+
+
+class GaitPrior(nn.Module):
+    """(clock, command) -> the swing pattern's actions while the command travels. Shape: (N, A)"""
+
+    def __init__(self, swing_action: torch.Tensor, stance_share: float) -> None:
+        super().__init__()
+        self.register_buffer("swing_action", swing_action.float(), persistent=False)  # (2, A)
+        self.stance_share = float(stance_share)
+
+    def forward(self, clock: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
+        travels = (command[..., list(TRAVEL_COLUMNS)].abs() > STILL_TOLERANCE).any(dim=-1, keepdim=True)
+        return swing_lift_of_clock(clock, self.stance_share) @ self.swing_action * travels.to(clock.dtype)
+
+
+class GaitPriorActor(MLPModel):
+    """rsl-rl's MLP actor whose mean is the MLP's output plus :class:`GaitPrior`'s
+    (``class_name: "ceer_rl.gait_prior:GaitPriorActor"``). ``swing_action``: each foot's actions
+    at the peak of its swing (2 rows of ``output_dim``); ``stance_share``: of a foot's cycle."""
+
+    def __init__(self, obs: TensorDict, obs_groups: dict[str, list[str]], obs_set: str, output_dim: int,
+                 hidden_dims: tuple[int, ...] | list[int] = (256, 256, 256), activation: str = "elu",
+                 obs_normalization: bool = False, distribution_cfg: dict | None = None,
+                 swing_action: list[list[float]] | None = None, stance_share: float = 0.6) -> None:
+        groups = list(obs_groups[obs_set])
+        missing = [g for g in (COMMAND, GAIT_CLOCK) if g not in groups]
+        if missing:
+            raise ValueError(f"GaitPriorActor: obs_groups.{obs_set} is {groups}; the prior reads {missing} too "
+                             f"(task.observations.gait_clock_period_s > 0 gives {GAIT_CLOCK})")
+        swing = torch.as_tensor(swing_action if swing_action is not None else [], dtype=torch.float32)
+        if swing.shape != (2, output_dim):
+            raise ValueError(f"GaitPriorActor: swing_action has shape {tuple(swing.shape)}; expected (2, {output_dim}) "
+                             "(algo.actor.gait_prior resolved by ceer_rl.rsl_adapter.resolve_gait_prior)")
+        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims, activation, obs_normalization,
+                         distribution_cfg)
+        if self.distribution is not None and self.distribution.input_dim != output_dim:
+            raise ValueError(f"GaitPriorActor: the distribution {type(self.distribution).__name__} reads "
+                             f"{self.distribution.input_dim} numbers per action set; the prior adds to a mean "
+                             f"of {output_dim}")
+        self.prior = GaitPrior(swing, stance_share)
+        self.input_slices, start = {}, 0
+        for g in self.obs_groups:
+            self.input_slices[g] = slice(start, start + int(obs[g].shape[-1]))
+            start += int(obs[g].shape[-1])
+
+    def forward(self, obs: TensorDict, masks: torch.Tensor | None = None, hidden_state=None,
+                stochastic_output: bool = False) -> torch.Tensor:
+        if masks is not None:
+            raise ValueError("GaitPriorActor: padded (recurrent) batches are not supported")
+        mean = self.mlp(self.get_latent(obs)) + self.prior(obs[GAIT_CLOCK], obs[COMMAND])
+        if self.distribution is None:
+            return mean
+        if stochastic_output:
+            self.distribution.update(mean)
+            return self.distribution.sample()
+        return self.distribution.deterministic_output(mean)
+
+    def as_onnx(self) -> nn.Module:
+        return _ConcatenatedGaitPriorActor(self)
+
+    def as_jit(self) -> nn.Module:
+        return _ConcatenatedGaitPriorActor(self)
+
+
+class _ConcatenatedGaitPriorActor(nn.Module):
+    """The actor on its groups side by side (rsl-rl's export form): ``obs -> mean actions``."""
+
+    is_recurrent: bool = False
+
+    def __init__(self, actor: GaitPriorActor) -> None:
+        super().__init__()
+        self.policy = MLPModel.as_onnx(actor)
+        self.prior = GaitPrior(actor.prior.swing_action.clone(), actor.prior.stance_share)
+        self.clock = actor.input_slices[GAIT_CLOCK]
+        self.command = actor.input_slices[COMMAND]
+        self.input_size = actor.obs_dim
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.policy(x) + self.prior(x[..., self.clock], x[..., self.command])
+
+    def get_dummy_inputs(self) -> tuple[torch.Tensor]:
+        return (torch.zeros(1, self.input_size),)
+
+    @property
+    def input_names(self) -> list[str]:
+        return ["obs"]
+
+    @property
+    def output_names(self) -> list[str]:
+        return ["actions"]

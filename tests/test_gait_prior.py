@@ -1,0 +1,146 @@
+"""The walker's actor with the gait clock's swing pattern built in (``ceer_rl.gait_prior``): the
+prior's hand-worked values, its gate on the command, its mirror, its ONNX form and its config."""
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+
+from ceer_envs import mirror as mir
+from ceer_envs.mdp import gait
+from ceer_rl.gait_prior import GaitPriorActor, swing_lift_of_clock
+from ceer_robots.g1 import JOINT_NAMES
+
+A = len(JOINT_NAMES)
+LEFT = [JOINT_NAMES.index(n) for n in gait.LEG_SWING_JOINTS[0]]
+RIGHT = [JOINT_NAMES.index(n) for n in gait.LEG_SWING_JOINTS[1]]
+GROUPS = {"actor": ["proprio", "command_ee", "gait_clock"]}
+GAUSSIAN = {"class_name": "GaussianDistribution", "init_std": 0.5, "std_type": "scalar"}
+
+
+def _obs(phase: np.ndarray, root_x: np.ndarray) -> TensorDict:
+    n = len(phase)
+    command = torch.zeros(n, 16)
+    command[:, 0] = torch.as_tensor(root_x, dtype=torch.float32)
+    clock = torch.as_tensor(np.stack([np.sin(2 * np.pi * phase), np.cos(2 * np.pi * phase)], -1), dtype=torch.float32)
+    return TensorDict({"proprio": torch.randn(n, 5), "command_ee": command, "gait_clock": clock}, batch_size=[n])
+
+
+def _actor(scale: float = 0.5, **kw) -> GaitPriorActor:
+    torch.manual_seed(0)
+    swing = (gait.swing_offsets_rad(0.3) / scale).tolist()
+    return GaitPriorActor(_obs(np.zeros(1), np.zeros(1)), GROUPS, "actor", A, hidden_dims=[8], obs_normalization=True,
+                          distribution_cfg=GAUSSIAN, swing_action=swing, stance_share=0.6, **kw)
+
+
+def test_the_lift_of_the_clock_is_the_schedules_lift():
+    t = np.linspace(0.0, 3.0, 301)
+    lift = swing_lift_of_clock(torch.from_numpy(gait.gait_clock_features(t, 0.8)), 0.6).numpy()
+    np.testing.assert_allclose(lift, gait.swing_lift(t, 0.8, 0.6), atol=1e-9)
+
+
+def test_the_mean_is_the_mlp_plus_the_swing_pattern_while_the_command_travels():
+    actor = _actor(scale=0.5)
+    # phase 0.8: the left foot halfway through its swing (lift 1), the right (0.3) in stance;
+    # phase 0.3: the right foot (0.8) at its peak; phase 0.7: the left at a quarter, lift sin(pi/4)
+    obs = _obs(np.array([0.8, 0.3, 0.7, 0.8]), np.array([0.2, -0.1, 0.2, 0.0]))
+    with torch.no_grad():
+        prior = (actor(obs) - actor.mlp(actor.get_latent(obs))).numpy()
+    peak = np.array([-0.3, 0.6, -0.3]) / 0.5  # (hip pitch, knee, ankle pitch) in action units
+    expected = np.zeros((4, A))
+    expected[0, LEFT] = peak
+    expected[1, RIGHT] = peak
+    expected[2, LEFT] = np.sin(np.pi / 4) * peak
+    np.testing.assert_allclose(prior, expected, atol=1e-5)  # row 3: the command stands still, no prior
+
+
+def test_a_turn_on_the_spot_travels_and_the_samples_centre_on_the_mean():
+    actor = _actor()
+    obs = _obs(np.array([0.8, 0.8]), np.zeros(2))
+    obs["command_ee"][0, 3] = 0.5  # yaw alone
+    obs["command_ee"][1, 2] = 0.75  # a height alone stands still
+    with torch.no_grad():
+        prior = (actor(obs) - actor.mlp(actor.get_latent(obs))).numpy()
+        samples = torch.stack([actor(obs, stochastic_output=True) for _ in range(400)]).mean(0)
+        mean = actor(obs)
+    assert np.abs(prior[0, LEFT]).min() > 0.5 and np.abs(prior[1]).max() == 0.0
+    assert torch.allclose(samples, mean, atol=0.1)
+
+
+def test_the_prior_mirrors_with_the_clock():
+    """The mirrored clock is half a period on: the other foot swings, so the prior of the
+    mirrored clock is the mirror of the prior."""
+    actor = _actor()
+    phase = np.random.default_rng(0).uniform(0.0, 1.0, 64)
+    obs = _obs(phase, np.full(64, 0.3))
+    perm, sign = mir.action_mirror()
+    clock = obs["gait_clock"]
+    prior = actor.prior(clock, obs["command_ee"]).numpy()
+    mirrored = actor.prior(-clock, obs["command_ee"]).numpy()
+    np.testing.assert_allclose(mirrored, mir.apply(prior, (perm, sign)), atol=1e-5)
+
+
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")
+def test_the_export_form_adds_the_same_prior_and_onnxruntime_agrees(tmp_path):
+    import onnxruntime as ort
+
+    actor = _actor()
+    obs = _obs(np.random.default_rng(1).uniform(0.0, 1.0, 16), np.r_[np.zeros(8), np.full(8, 0.3)])
+    module = actor.as_onnx().eval()
+    flat = torch.cat([obs[g] for g in GROUPS["actor"]], dim=-1)
+    with torch.no_grad():
+        expected = actor(obs).numpy()
+        np.testing.assert_allclose(module(flat).numpy(), expected, atol=1e-6)
+    path = tmp_path / "walker.onnx"
+    torch.onnx.export(module, (flat[:1],), str(path), input_names=["obs"], output_names=["actions"],
+                      dynamic_axes={"obs": {0: "batch"}}, dynamo=False)
+    got = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"]).run(None, {"obs": flat.numpy()})[0]
+    np.testing.assert_allclose(got, expected, atol=1e-5)
+
+
+def test_bad_settings_are_refused_by_name():
+    with pytest.raises(ValueError, match=r"swing_action has shape \(0,\); expected \(2, 29\)"):
+        GaitPriorActor(_obs(np.zeros(1), np.zeros(1)), GROUPS, "actor", A, swing_action=None)
+    with pytest.raises(ValueError, match=r"the prior reads \['gait_clock'\]"):
+        GaitPriorActor(_obs(np.zeros(1), np.zeros(1)), {"actor": ["proprio", "command_ee"]}, "actor", A,
+                       swing_action=gait.swing_offsets_rad(0.3).tolist())
+
+
+def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
+    from hydra import compose, initialize_config_module
+
+    from ceer_rl.config import make_env, runner_cfg
+    from ceer_rl.rsl_adapter import make_runner, resolve_gait_prior
+
+    with initialize_config_module(config_module="ceer_conf", version_base=None):
+        cfg = compose("config", overrides=["experiment=gait_clock", "env.sim_threads=1"])
+    train = runner_cfg(cfg)
+    assert train["actor"]["class_name"] == "ceer_rl.gait_prior:GaitPriorActor"
+    assert train["actor"]["gait_prior"] == {"swing_amplitude_rad": cfg.task.gait.swing_amplitude_rad,
+                                            "stance_share": cfg.task.gait.stance_share}
+    env = make_env(cfg, num_envs=2, seed=0)
+    resolved = resolve_gait_prior(train, env)
+    swing = np.array(resolved["actor"]["swing_action"])
+    np.testing.assert_allclose(swing * env.action_scale, gait.swing_offsets_rad(0.3), atol=1e-12)
+    assert "gait_prior" not in resolved["actor"] and "gait_prior" in train["actor"]  # a copy
+    actor = make_runner(env, train, log_dir=None, quiet=True).alg.get_policy()
+    assert isinstance(actor, GaitPriorActor) and actor.prior.stance_share == 0.6
+
+    bad = {**train, "actor": {**train["actor"], "gait_prior": {"swing_amplitude_rad": 0.3}}}
+    with pytest.raises(ValueError, match="algo.actor.gait_prior: .*expected swing_amplitude_rad"):
+        resolve_gait_prior(bad, env)
+    plain = {**train, "actor": {**train["actor"], "class_name": "MLPModel"}}
+    with pytest.raises(ValueError, match="algo.actor.gait_prior is for ceer_rl.gait_prior:GaitPriorActor"):
+        resolve_gait_prior(plain, env)
+    bare = {**train, "actor": {k: v for k, v in train["actor"].items() if k != "gait_prior"}}
+    with pytest.raises(ValueError, match="GaitPriorActor needs gait_prior"):
+        resolve_gait_prior(bare, env)
+
+
+def test_the_leg_pattern_targets_are_the_default_pose_plus_the_offsets():
+    lift = np.array([[1.0, 0.0], [0.0, 0.5]])
+    offsets = lift @ gait.swing_offsets_rad(0.3)
+    assert offsets.shape == (2, A)
+    np.testing.assert_allclose(offsets[0, LEFT], [-0.3, 0.6, -0.3])
+    np.testing.assert_allclose(offsets[1, RIGHT], [-0.15, 0.3, -0.15])
+    assert np.count_nonzero(offsets) == 6
