@@ -27,12 +27,12 @@ import torch.nn as nn
 from rsl_rl.models import MLPModel
 from tensordict import TensorDict
 
-from ceer_envs.command import COLUMNS
 from ceer_envs.mdp.gait import GAIT_CLOCK
+from ceer_rl.gate import TRAVEL_COLUMNS, TURN_COLUMN
 
 COMMAND = "command_ee"
-TRAVEL_COLUMNS = tuple(COLUMNS.index(c) for c in ("root_x", "root_y", "root_yaw"))
-"""The command's columns whose being non-zero means it travels (its root's motion)."""
+ROOT_MOTION_COLUMNS = [*TRAVEL_COLUMNS, TURN_COLUMN]
+"""The command's columns whose being non-zero means it travels (its root's motion: x, y, yaw)."""
 STILL_TOLERANCE = 1e-6
 """|root motion| up to which the command stands still (m over the horizon, rad)."""
 
@@ -56,7 +56,7 @@ class GaitPrior(nn.Module):
         self.stance_share = float(stance_share)
 
     def forward(self, clock: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
-        travels = (command[..., list(TRAVEL_COLUMNS)].abs() > STILL_TOLERANCE).any(dim=-1, keepdim=True)
+        travels = (command[..., ROOT_MOTION_COLUMNS].abs() > STILL_TOLERANCE).any(dim=-1, keepdim=True)
         return swing_lift_of_clock(clock, self.stance_share) @ self.swing_action * travels.to(clock.dtype)
 
 

@@ -13,14 +13,13 @@ stands still nothing here pays. The policy reads the clock as (sin, cos) of 2 pi
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ceer_envs.mdp import state
-from ceer_envs.mdp.locomotion import FEET
+from ceer_envs.mdp.locomotion import FEET, _joint_ids
 from ceer_envs.mdp.velocity_command import velocity_command_of
 from ceer_envs.terms import ObsTerm
 from ceer_robots.g1 import JOINT_NAMES
@@ -110,12 +109,7 @@ def leg_pattern_targets(env: CeerVectorEnv, period_s: float, cfg: GaitCfg) -> np
     default pose plus each swinging leg's offsets. Shape: (N, 12)"""
     lift = swing_lift(episode_time_s(env), period_s, cfg.stance_share)
     offsets = lift @ swing_offsets_rad(cfg.swing_amplitude_rad)
-    return (env.default_joint_pos + offsets)[:, _leg_ids()]
-
-
-@functools.cache
-def _leg_ids() -> np.ndarray:
-    return np.array([JOINT_NAMES.index(n) for n in LEG_JOINTS])
+    return (env.default_joint_pos + offsets)[:, _joint_ids(LEG_JOINTS)]
 
 
 # --------------------------------------------------------------------------- terms
@@ -147,5 +141,5 @@ def gait_contact_match(env: CeerVectorEnv, period_s: float, stance_share: float)
 def gait_leg_pattern_exp(env: CeerVectorEnv, period_s: float, cfg: GaitCfg, sigma_rad: float = 0.5) -> np.ndarray:
     """exp(-|q_legs - q_pattern|^2 / sigma^2) over the 12 leg joints against
     :func:`leg_pattern_targets`, while the command travels; 0 while it stands still. Shape: (N,)"""
-    err = state.joint_pos(env)[:, _leg_ids()] - leg_pattern_targets(env, period_s, cfg)
+    err = state.joint_pos(env)[:, _joint_ids(LEG_JOINTS)] - leg_pattern_targets(env, period_s, cfg)
     return np.exp(-np.sum(err**2, axis=1) / sigma_rad**2) * velocity_command_of(env).moving()
