@@ -8,6 +8,12 @@ env's action scale. So an untrained walker already lifts its feet in the clock's
 policy learns to balance and steer on top of a step rather than to find a step from a stance
 (docs/experiments/2026-12-24-gait-clock.md: on the clock's rewards alone it did not).
 
+Actions the env holds at 0 (``task.held_joints``: a walker that acts on its legs alone) have a
+mean of 0 here too, so the walker's graph holds them in an env that does not (the gate's), and the
+MLP does not read those joints (their columns of the input are set to 0 before the normaliser): in
+training they barely move, so the normaliser would blow up whatever pose the student leaves them in
+when the gate hands over.
+
 The prior reads the raw ``gait_clock`` (sin, cos of 2 pi phase) and the root part of the raw
 ``command_ee`` (it travels where root x, y or yaw is not 0, as the walking task's command does
 exactly where its velocity is not 0). It has no parameters; its joint offsets and the stance
@@ -63,12 +69,16 @@ class GaitPrior(nn.Module):
 class GaitPriorActor(MLPModel):
     """rsl-rl's MLP actor whose mean is the MLP's output plus :class:`GaitPrior`'s
     (``class_name: "ceer_rl.gait_prior:GaitPriorActor"``). ``swing_action``: each foot's actions
-    at the peak of its swing (2 rows of ``output_dim``); ``stance_share``: of a foot's cycle."""
+    at the peak of its swing (2 rows of ``output_dim``); ``stance_share``: of a foot's cycle;
+    ``held_actions``: the action indices whose mean is 0 (``algo.actor.held_joints``, resolved);
+    ``ignored_inputs``: the columns of the concatenated input set to 0 (those joints' readings)."""
 
     def __init__(self, obs: TensorDict, obs_groups: dict[str, list[str]], obs_set: str, output_dim: int,
                  hidden_dims: tuple[int, ...] | list[int] = (256, 256, 256), activation: str = "elu",
                  obs_normalization: bool = False, distribution_cfg: dict | None = None,
-                 swing_action: list[list[float]] | None = None, stance_share: float = 0.6) -> None:
+                 swing_action: list[list[float]] | None = None, stance_share: float = 0.6,
+                 held_actions: list[int] | tuple[int, ...] = (),
+                 ignored_inputs: list[int] | tuple[int, ...] = ()) -> None:
         groups = list(obs_groups[obs_set])
         missing = [g for g in (COMMAND, GAIT_CLOCK) if g not in groups]
         if missing:
@@ -84,17 +94,36 @@ class GaitPriorActor(MLPModel):
             raise ValueError(f"GaitPriorActor: the distribution {type(self.distribution).__name__} reads "
                              f"{self.distribution.input_dim} numbers per action set; the prior adds to a mean "
                              f"of {output_dim}")
+        held = sorted({int(i) for i in held_actions})
+        if any(not 0 <= i < output_dim for i in held):
+            raise ValueError(f"GaitPriorActor: held_actions {held}; expected indices of the {output_dim} actions")
+        free = torch.ones(output_dim)
+        free[held] = 0.0
+        self.register_buffer("free_actions", free, persistent=False)
+        ignored = sorted({int(i) for i in ignored_inputs})
+        if any(not 0 <= i < self.obs_dim for i in ignored):
+            raise ValueError(f"GaitPriorActor: ignored_inputs {ignored}; expected columns of its {self.obs_dim} inputs")
+        read = torch.ones(self.obs_dim)
+        read[ignored] = 0.0
+        self.register_buffer("read_inputs", read, persistent=False)
         self.prior = GaitPrior(swing, stance_share)
         self.input_slices, start = {}, 0
         for g in self.obs_groups:
             self.input_slices[g] = slice(start, start + int(obs[g].shape[-1]))
             start += int(obs[g].shape[-1])
 
+    def get_latent(self, obs: TensorDict, masks: torch.Tensor | None = None, hidden_state=None) -> torch.Tensor:
+        return self.obs_normalizer(torch.cat([obs[g] for g in self.obs_groups], dim=-1) * self.read_inputs)
+
+    def update_normalization(self, obs: TensorDict) -> None:
+        if self.obs_normalization:
+            self.obs_normalizer.update(torch.cat([obs[g] for g in self.obs_groups], dim=-1) * self.read_inputs)
+
     def forward(self, obs: TensorDict, masks: torch.Tensor | None = None, hidden_state=None,
                 stochastic_output: bool = False) -> torch.Tensor:
         if masks is not None:
             raise ValueError("GaitPriorActor: padded (recurrent) batches are not supported")
-        mean = self.mlp(self.get_latent(obs)) + self.prior(obs[GAIT_CLOCK], obs[COMMAND])
+        mean = (self.mlp(self.get_latent(obs)) + self.prior(obs[GAIT_CLOCK], obs[COMMAND])) * self.free_actions
         if self.distribution is None:
             return mean
         if stochastic_output:
@@ -118,12 +147,15 @@ class _ConcatenatedGaitPriorActor(nn.Module):
         super().__init__()
         self.policy = MLPModel.as_onnx(actor)
         self.prior = GaitPrior(actor.prior.swing_action.clone(), actor.prior.stance_share)
+        self.register_buffer("free_actions", actor.free_actions.clone(), persistent=False)
+        self.register_buffer("read_inputs", actor.read_inputs.clone(), persistent=False)
         self.clock = actor.input_slices[GAIT_CLOCK]
         self.command = actor.input_slices[COMMAND]
         self.input_size = actor.obs_dim
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.policy(x) + self.prior(x[..., self.clock], x[..., self.command])
+        mean = self.policy(x * self.read_inputs) + self.prior(x[..., self.clock], x[..., self.command])
+        return mean * self.free_actions
 
     def get_dummy_inputs(self) -> tuple[torch.Tensor]:
         return (torch.zeros(1, self.input_size),)

@@ -373,25 +373,47 @@ def resolve_unsensed_terms(train_cfg: dict, env: CeerVectorEnv) -> dict:
 def resolve_gait_prior(train_cfg: dict, env: CeerVectorEnv) -> dict:
     """A copy of ``train_cfg`` whose gait-prior actor (``ceer_rl.gait_prior:GaitPriorActor``) gets,
     from its ``gait_prior`` (``swing_amplitude_rad``, ``stance_share``: the task's ``task.gait``),
-    each foot's actions at the peak of its swing (``swing_action``) in ``env``'s action units."""
+    each foot's actions at the peak of its swing (``swing_action``) in ``env``'s action units, and
+    from its ``held_joints`` (the walker's ``task.held_joints``) the action indices whose mean it
+    keeps at 0 (``held_actions``), so that its graph holds them in any env (the gate plays it in the
+    student's, which holds none), and the columns of its input that read them (``ignored_inputs``).
+    An env holding joints the actor does not is refused: the actor's mean there would be whatever
+    training left."""
     from ceer_envs.mdp.gait import swing_offsets_rad
+    from ceer_robots.g1 import JOINT_NAMES
 
     cfg = copy.deepcopy(train_cfg)
     actor = cfg.get("actor", {})
     prior = actor.pop("gait_prior", None)
+    held = [str(j) for j in actor.pop("held_joints", None) or ()]
     is_prior_actor = str(actor.get("class_name", "")).endswith("GaitPriorActor")
+    for key, given in (("gait_prior", prior is not None), ("held_joints", bool(held))):
+        if given and not is_prior_actor:
+            raise ValueError(f"algo.actor.{key} is for ceer_rl.gait_prior:GaitPriorActor; this actor is "
+                             f"{actor.get('class_name', 'MLPModel')}")
+    unknown = [j for j in held if j not in JOINT_NAMES]
+    if unknown:
+        raise ValueError(f"algo.actor.held_joints: {unknown} are not joints of the G1 (ceer_robots.g1.JOINT_NAMES)")
+    env_held = [JOINT_NAMES[int(i)] for i in getattr(env, "held_action_ids", ())]
+    if any(j not in held for j in env_held):
+        raise ValueError(f"task.held_joints holds {[j for j in env_held if j not in held]}, which the actor does "
+                         f"not (algo.actor.held_joints: {held}): its mean there would be whatever training left "
+                         "once played in another env; use ceer_rl.gait_prior:GaitPriorActor with "
+                         "held_joints: ${task.held_joints}")
     if prior is None:
         if is_prior_actor:
             raise ValueError("algo.actor: GaitPriorActor needs gait_prior: {swing_amplitude_rad, stance_share}")
         return cfg
-    if not is_prior_actor:
-        raise ValueError(f"algo.actor.gait_prior is for ceer_rl.gait_prior:GaitPriorActor; this actor is "
-                         f"{actor.get('class_name')}")
     if sorted(prior) != ["stance_share", "swing_amplitude_rad"]:
         raise ValueError(f"algo.actor.gait_prior: {dict(prior)}; expected swing_amplitude_rad (rad) and "
                          "stance_share (a share of the cycle)")
     actor["swing_action"] = (swing_offsets_rad(float(prior["swing_amplitude_rad"])) / env.action_scale).tolist()
     actor["stance_share"] = float(prior["stance_share"])
+    actor["held_actions"] = [JOINT_NAMES.index(j) for j in held]
+    actor["ignored_inputs"], start = [], 0
+    for group in cfg["obs_groups"]["actor"]:
+        actor["ignored_inputs"] += (start + env.joint_columns(group, actor["held_actions"])).tolist()
+        start += env.observations()[group].shape[1]
     return cfg
 
 

@@ -22,6 +22,10 @@ class ActionCfg:
 
     scale_factor: float = 0.25
     clip: float = 100.0
+    held_joints: tuple[str, ...] = ()
+    """Joints held at the default pose: their actions are replaced by 0 after clipping (so the
+    targets, the last action the policy reads and the action-rate penalty all see 0). A walker
+    that acts on its legs alone holds the waist and arms (``task.held_joints``)."""
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 
+from ceer_envs import mirror
 from ceer_envs.env_cfg import EnvCfg
 from ceer_envs.sim import BatchedSim
 from ceer_envs.terms import ObservationGroup, RewardManager, TerminationManager
@@ -72,6 +73,12 @@ class CeerVectorEnv(VectorEnv):
             self.cfg.action.scale_factor * JOINT_DRIVES[j].effort_limit_nm / JOINT_DRIVES[j].kp for j in JOINT_NAMES
         ])
         """rad of joint target per unit action. Shape: (num_actions,)"""
+        unknown = [j for j in self.cfg.action.held_joints if j not in JOINT_NAMES]
+        if unknown:
+            raise ValueError(f"action.held_joints: {unknown} are not joints of the G1; expected names of "
+                             f"ceer_robots.g1.JOINT_NAMES ({JOINT_NAMES[0]}, ...)")
+        self.held_action_ids = np.array([JOINT_NAMES.index(j) for j in self.cfg.action.held_joints], dtype=np.int64)
+        """The actions replaced by 0 (``action.held_joints``). Shape: (num_held,)"""
 
         n = self.num_envs
         self.episode_length = np.zeros(n, dtype=np.int64)
@@ -146,6 +153,7 @@ class CeerVectorEnv(VectorEnv):
         self.prev_action[:] = self.action
         np.clip(actions, -self.cfg.action.clip, self.cfg.action.clip, out=self.action)
         self.action[~np.isfinite(self.action)] = 0.0
+        self.action[:, self.held_action_ids] = 0.0
         self.sim.ctrl[:] = self.joint_pos_target(self.action)
         self._run_interval_events()
         for comp in self.components.values():
@@ -220,6 +228,17 @@ class CeerVectorEnv(VectorEnv):
         return {g: [{"term": t, "start": grp.slices[t].start, "stop": grp.slices[t].stop, "width": grp.widths[t],
                      "history": term.history, "scale": term.scale} for t, term in grp.terms.items()]
                 for g, grp in self.obs_groups.items()}
+
+    def joint_columns(self, group: str, joint_ids) -> np.ndarray:
+        """The columns of ``group``'s vector that read the joints ``joint_ids`` (indices of
+        ``JOINT_NAMES``): in each term with a value per joint (mirrored as joints), those joints'
+        values at every step of its history. Shape: (len(joint_ids) * steps,)"""
+        if group not in self.obs_groups:
+            raise ValueError(f"joint_columns: no observation group {group!r}; the env has {list(self.obs_groups)}")
+        grp, ids = self.obs_groups[group], np.asarray(joint_ids, dtype=np.int64).reshape(-1)
+        cols = [grp.slices[t].start + h * len(JOINT_NAMES) + ids
+                for t, term in grp.terms.items() if term.mirror is mirror.joints for h in range(term.history)]
+        return np.concatenate(cols) if cols else np.zeros(0, dtype=np.int64)
 
     def observations(self) -> dict[str, np.ndarray]:
         """The live observation buffers (no copy)."""

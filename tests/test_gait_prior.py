@@ -8,6 +8,7 @@ from tensordict import TensorDict
 
 from ceer_envs import mirror as mir
 from ceer_envs.mdp import gait
+from ceer_envs.tasks.walk import UPPER_BODY_JOINTS
 from ceer_rl.gait_prior import GaitPriorActor, swing_lift_of_clock
 from ceer_robots.g1 import JOINT_NAMES
 
@@ -106,6 +107,23 @@ def test_bad_settings_are_refused_by_name():
                        swing_action=gait.swing_offsets_rad(0.3).tolist())
 
 
+def test_held_actions_have_a_zero_mean_in_torch_and_in_the_export_form():
+    held = list(range(12, A))  # the waist and arms
+    actor = _actor(held_actions=held)
+    obs = _obs(np.random.default_rng(2).uniform(0.0, 1.0, 8), np.full(8, 0.3))
+    with torch.no_grad():
+        mean = actor(obs).numpy()
+        flat = torch.cat([obs[g] for g in GROUPS["actor"]], dim=-1)
+        exported = actor.as_onnx().eval()(flat).numpy()
+        free = _actor()(obs).numpy()  # the same weights (seed 0) holding nothing
+    assert np.all(mean[:, held] == 0.0) and np.all(exported[:, held] == 0.0)
+    np.testing.assert_allclose(mean[:, :12], free[:, :12], atol=1e-6)
+    np.testing.assert_allclose(exported, mean, atol=1e-6)
+    assert np.abs(free[:, held]).max() > 0.0
+    with pytest.raises(ValueError, match=r"held_actions \[29\]; expected indices of the 29 actions"):
+        _actor(held_actions=[A])
+
+
 def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
     from hydra import compose, initialize_config_module
 
@@ -125,6 +143,28 @@ def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
     assert "gait_prior" not in resolved["actor"] and "gait_prior" in train["actor"]  # a copy
     actor = make_runner(env, train, log_dir=None, quiet=True).alg.get_policy()
     assert isinstance(actor, GaitPriorActor) and actor.prior.stance_share == 0.6
+    # it acts on the legs alone: the env drops the waist's and arms' actions, the actor's mean there is 0
+    upper = [JOINT_NAMES.index(j) for j in UPPER_BODY_JOINTS]
+    assert list(cfg.task.held_joints) == list(UPPER_BODY_JOINTS) and list(env.held_action_ids) == upper
+    assert resolved["actor"]["held_actions"] == upper and "held_joints" not in resolved["actor"]
+    np.testing.assert_array_equal(actor.free_actions.numpy(), np.isin(np.arange(A), upper, invert=True))
+    # nor does it read them: the held joints' positions and last actions in proprio change nothing
+    assert resolved["actor"]["ignored_inputs"] == env.joint_columns("proprio", upper).tolist()
+    obs = TensorDict({g: torch.from_numpy(v.copy()) for g, v in env.observations().items()}, batch_size=[2])
+    obs["command_ee"][:, 0] = 0.2
+    moved = obs.clone()
+    moved["proprio"][:, env.joint_columns("proprio", upper)] += 0.5
+    with torch.no_grad():
+        torch.testing.assert_close(actor(moved), actor(obs))
+        moved["proprio"][:, env.joint_columns("proprio", [0])] += 0.5  # a leg joint is read
+        assert not torch.allclose(actor(moved), actor(obs))
+
+    unheld = {**train, "actor": {k: v for k, v in train["actor"].items() if k != "held_joints"}}
+    with pytest.raises(ValueError, match=r"task.held_joints holds \['waist_yaw_joint'.*which the actor does not"):
+        resolve_gait_prior(unheld, env)
+    misnamed = {**train, "actor": {**train["actor"], "held_joints": ["left_elbow"]}}
+    with pytest.raises(ValueError, match=r"algo.actor.held_joints: \['left_elbow'\] are not joints of the G1"):
+        resolve_gait_prior(misnamed, env)
 
     bad = {**train, "actor": {**train["actor"], "gait_prior": {"swing_amplitude_rad": 0.3}}}
     with pytest.raises(ValueError, match="algo.actor.gait_prior: .*expected swing_amplitude_rad"):
@@ -132,6 +172,9 @@ def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
     plain = {**train, "actor": {**train["actor"], "class_name": "MLPModel"}}
     with pytest.raises(ValueError, match="algo.actor.gait_prior is for ceer_rl.gait_prior:GaitPriorActor"):
         resolve_gait_prior(plain, env)
+    plain_held = {**train, "actor": {k: v for k, v in plain["actor"].items() if k != "gait_prior"}}
+    with pytest.raises(ValueError, match="algo.actor.held_joints is for ceer_rl.gait_prior:GaitPriorActor"):
+        resolve_gait_prior(plain_held, env)
     bare = {**train, "actor": {k: v for k, v in train["actor"].items() if k != "gait_prior"}}
     with pytest.raises(ValueError, match="GaitPriorActor needs gait_prior"):
         resolve_gait_prior(bare, env)

@@ -9,7 +9,9 @@ import pytest
 from ceer_envs import math_np
 from ceer_envs.command import commands_from_clip, root_motion_from_velocity, velocity_from_root_motion
 from ceer_envs.mdp import locomotion as loco
+from ceer_envs.mdp import state
 from ceer_envs.mdp import velocity_command as vcmd
+from ceer_envs.mdp.tracking import FEET_BODIES, _ids
 from ceer_envs.motion import G1Kinematics
 from ceer_envs.registry import make_vec_env
 from ceer_envs.tasks.walk import WalkTaskCfg
@@ -398,3 +400,46 @@ def test_the_gait_report_holds_each_command(walker_run, tmp_path):
                       "--settle-s", "0.2", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "gait.json").is_file()
     assert eval_main(["gait", "--policy", str(walker_run), "--commands", "fast"]) == 1
+
+
+def test_held_joints_stay_at_the_default_pose_and_bad_names_are_refused():
+    from ceer_envs.tasks.walk import UPPER_BODY_JOINTS
+    from ceer_robots.g1 import JOINT_NAMES
+
+    env = make_vec_env(WALK, num_envs=2, seed=0, nthread=1,
+                       task={"pushes": {"speed_m_s": 0.0}, "randomization": {"enabled": False},
+                             "held_joints": list(UPPER_BODY_JOINTS)})
+    held = [JOINT_NAMES.index(j) for j in UPPER_BODY_JOINTS]
+    env.step_inplace(np.full((2, 29), 0.7, np.float32))
+    assert np.all(env.action[:, held] == 0.0) and np.all(env.action[:, :12] == np.float32(0.7))
+    np.testing.assert_allclose(env.sim.ctrl[:, held], np.tile(env.default_joint_pos[held], (2, 1)))
+    env.step_inplace(np.full((2, 29), -0.7, np.float32))
+    assert np.all(env.prev_action[:, held] == 0.0)  # the action-rate penalty sees no change there
+    with pytest.raises(ValueError, match=r"task.held_joints: \['left_elbow'\] are not joints of the G1"):
+        make_vec_env(WALK, num_envs=1, seed=0, nthread=1, task={"held_joints": ["left_elbow"]})
+
+
+def test_the_swing_height_is_paid_from_both_sides_of_its_target():
+    env = make_vec_env(WALK, num_envs=2, seed=0, nthread=1, task={"pushes": {"speed_m_s": 0.0}})
+    feet = env.components[loco.FEET]
+    z = state.body_pos_w(env)[:, _ids(env, FEET_BODIES), 2]
+    # world 0: the left foot 3 cm up, the right 13 cm: 0.05 m short and 0.05 m over, both in the air
+    feet.stand_height_m = z[0] - np.array([0.03, 0.13])
+    feet.contact[:] = [[False, False], [True, False]]
+    got = loco.feet_swing_height_l2(env, height_m=0.08)
+    np.testing.assert_allclose(got[0], 0.05**2 + 0.05**2, atol=1e-12)
+    right_1 = z[1, 1] - feet.stand_height_m[1]  # world 1: the right foot alone swings
+    np.testing.assert_allclose(got[1], (right_1 - 0.08) ** 2, atol=1e-12)
+
+
+def test_the_joint_columns_of_a_group_are_each_history_steps_values():
+    env = make_vec_env(WALK, num_envs=1, seed=0, nthread=1)
+    layout = {t["term"]: t for t in env.observation_layout()["proprio"]}
+    pos, act = layout["joint_pos_rel"], layout["last_action"]
+    assert (pos["history"], act["history"]) == (3, 2)
+    expected = [pos["start"] + h * 29 + j for h in range(3) for j in (12, 28)]
+    expected += [act["start"] + h * 29 + j for h in range(2) for j in (12, 28)]
+    np.testing.assert_array_equal(env.joint_columns("proprio", [12, 28]), expected)
+    assert env.joint_columns("command_ee", [12]).size == 0  # no per-joint term there
+    with pytest.raises(ValueError, match="no observation group 'props'"):
+        env.joint_columns("props", [0])

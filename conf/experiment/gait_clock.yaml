@@ -12,6 +12,14 @@ defaults:
 task:
   observations: {gait_clock_period_s: 0.8}
   rewards: {gait_contact: 1.0, gait_leg_pattern: 0.5}
+  # It acts on its 12 leg joints; the waist and arms stay at the default pose (their actions are
+  # dropped by the env and their mean is 0 in the actor, so the gate's student env holds them too).
+  # With all 29 in play the prior's run never met a command in 2,525 iterations.
+  held_joints: [waist_yaw_joint, waist_roll_joint, waist_pitch_joint,
+                left_shoulder_pitch_joint, left_shoulder_roll_joint, left_shoulder_yaw_joint, left_elbow_joint,
+                left_wrist_roll_joint, left_wrist_pitch_joint, left_wrist_yaw_joint,
+                right_shoulder_pitch_joint, right_shoulder_roll_joint, right_shoulder_yaw_joint, right_elbow_joint,
+                right_wrist_roll_joint, right_wrist_pitch_joint, right_wrist_yaw_joint]
 algo:
   obs_groups:
     actor: [proprio, command_ee, gait_clock]
@@ -19,6 +27,7 @@ algo:
   actor:
     class_name: ceer_rl.gait_prior:GaitPriorActor
     gait_prior: {swing_amplitude_rad: '${task.gait.swing_amplitude_rad}', stance_share: '${task.gait.stance_share}'}
+    held_joints: '${task.held_joints}'
 run_name: gait_clock
 # The stage's schedule on the task's tracking weights (3, 1.5) from the start: the clock's rewards
 # are what should make travelling pay more than standing.

@@ -122,11 +122,13 @@ def still_feet_air(env: CeerVectorEnv) -> np.ndarray:
 
 
 def feet_swing_height_l2(env: CeerVectorEnv, height_m: float = 0.08) -> np.ndarray:
-    """Squared shortfall (m^2) of the swinging feet's clearance below ``height_m``, summed over the
-    feet in the air; a foot's clearance is its body's height above its standing height."""
+    """Squared error (m^2) of the swinging feet's clearance against ``height_m``, from below and
+    from above, summed over the feet in the air; a foot's clearance is its body's height above its
+    standing height. (Paid on the shortfall alone, a walker's swings grew to 0.47 m:
+    docs/experiments/2026-12-24-gait-clock.md.)"""
     feet = env.components[FEET]
     z = state.body_pos_w(env)[:, _ids(env, FEET_BODIES), 2] - feet.stand_height_m
-    return np.sum(np.clip(height_m - z, 0.0, None) ** 2 * ~feet.contact, axis=1)
+    return np.sum((z - height_m) ** 2 * ~feet.contact, axis=1)
 
 
 def joint_deviation_l1(env: CeerVectorEnv, joints: tuple[str, ...]) -> np.ndarray:

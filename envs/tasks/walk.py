@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ceer_envs import mirror as mir
-from ceer_envs.env_cfg import EnvCfg, IntervalEvent
+from ceer_envs.env_cfg import ActionCfg, EnvCfg, IntervalEvent
 from ceer_envs.mdp import events, gait
 from ceer_envs.mdp import locomotion as loco
 from ceer_envs.mdp import observations as obs
@@ -25,7 +25,7 @@ from ceer_envs.mdp import velocity_command as vcmd
 from ceer_envs.mdp.randomization import RandomizationCfg, make_randomization
 from ceer_envs.tasks.common import ObservationsCfg, PushCfg, RewardWeights, proprio_components, proprio_group
 from ceer_envs.terms import ObsTerm, Term, TerminationTerm, with_weights
-from ceer_robots.g1 import CollisionSet, G1Options
+from ceer_robots.g1 import JOINT_NAMES, CollisionSet, G1Options
 
 UPPER_BODY_JOINTS = (
     "waist_yaw_joint", "waist_roll_joint", "waist_pitch_joint",
@@ -85,10 +85,18 @@ class WalkTaskCfg:
     """The schedule the gait rewards pay for (``ceer_envs.mdp.gait``), on the clock of
     ``observations.gait_clock_period_s``."""
     episode_length_s: float = 20.0
+    held_joints: tuple[str, ...] = ()
+    """Joints held at the default pose whatever the policy outputs (``ActionCfg.held_joints``): the
+    walker of ``experiment=gait_clock`` acts on its 12 leg joints and holds ``UPPER_BODY_JOINTS``."""
 
     def __post_init__(self) -> None:
         if not self.episode_length_s > 0:
             raise ValueError(f"task.episode_length_s: {self.episode_length_s}; expected a positive length (s)")
+        self.held_joints = tuple(self.held_joints)
+        unknown = [j for j in self.held_joints if j not in JOINT_NAMES]
+        if unknown:
+            raise ValueError(f"task.held_joints: {unknown} are not joints of the G1; expected names of "
+                             "ceer_robots.g1.JOINT_NAMES")
         paid = [k for k in ("gait_contact", "gait_leg_pattern") if getattr(self.rewards, k) != 0.0]
         if paid and not self.observations.gait_clock_period_s:
             raise ValueError(f"task.rewards.{paid[0]}: {getattr(self.rewards, paid[0])} without a gait clock; the "
@@ -162,6 +170,7 @@ def make_walk_cfg(cfg: WalkTaskCfg | None = None) -> EnvCfg:
         components=components,
         metrics=metrics,
         robot=G1Options(collision=CollisionSet(body_floor=True)),
+        action=ActionCfg(held_joints=cfg.held_joints),
         episode_length_s=cfg.episode_length_s,
         obs_noise=cfg.observations.noise,
     )
