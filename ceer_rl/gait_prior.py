@@ -54,16 +54,38 @@ def swing_lift_of_clock(clock: torch.Tensor, stance_share: float) -> torch.Tenso
 
 
 class GaitPrior(nn.Module):
-    """(clock, command) -> the swing pattern's actions while the command travels. Shape: (N, A)"""
+    """(clock, command) -> the swing pattern's actions while the command travels. Shape: (N, A)
 
-    def __init__(self, swing_action: torch.Tensor, stance_share: float) -> None:
+    :meth:`mean` puts an MLP's output and the pattern together into the actor's mean: while the
+    command travels, each action with a ``residual_bound`` b > 0 takes b tanh(x / b) of the MLP's
+    x (so that the MLP cannot cancel the pattern there), and held actions (``free_actions`` 0) are 0."""
+
+    def __init__(self, swing_action: torch.Tensor, stance_share: float, residual_bound: torch.Tensor | None = None,
+                 free_actions: torch.Tensor | None = None) -> None:
         super().__init__()
+        width = swing_action.shape[-1]
+        bound = torch.zeros(width) if residual_bound is None else residual_bound.float()
         self.register_buffer("swing_action", swing_action.float(), persistent=False)  # (2, A)
+        self.register_buffer("residual_bound", bound, persistent=False)  # (A,), 0: unbounded
+        self.register_buffer("free_actions", torch.ones(width) if free_actions is None else free_actions.float(),
+                             persistent=False)
         self.stance_share = float(stance_share)
 
+    @staticmethod
+    def travels(command: torch.Tensor) -> torch.Tensor:
+        """Whether each command's root moves (N, 1)."""
+        return (command[..., ROOT_MOTION_COLUMNS].abs() > STILL_TOLERANCE).any(dim=-1, keepdim=True)
+
     def forward(self, clock: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
-        travels = (command[..., ROOT_MOTION_COLUMNS].abs() > STILL_TOLERANCE).any(dim=-1, keepdim=True)
-        return swing_lift_of_clock(clock, self.stance_share) @ self.swing_action * travels.to(clock.dtype)
+        return swing_lift_of_clock(clock, self.stance_share) @ self.swing_action * self.travels(command).to(clock.dtype)
+
+    def mean(self, mlp_out: torch.Tensor, clock: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
+        """The actor's mean from its MLP's output (N, A)."""
+        bounded = self.residual_bound > 0.0
+        b = torch.where(bounded, self.residual_bound, torch.ones_like(self.residual_bound))
+        squashed = torch.where(bounded, b * torch.tanh(mlp_out / b), mlp_out)
+        residual = torch.where(self.travels(command), squashed, mlp_out)
+        return (residual + self(clock, command)) * self.free_actions
 
 
 class GaitPriorActor(MLPModel):
@@ -71,14 +93,17 @@ class GaitPriorActor(MLPModel):
     (``class_name: "ceer_rl.gait_prior:GaitPriorActor"``). ``swing_action``: each foot's actions
     at the peak of its swing (2 rows of ``output_dim``); ``stance_share``: of a foot's cycle;
     ``held_actions``: the action indices whose mean is 0 (``algo.actor.held_joints``, resolved);
-    ``ignored_inputs``: the columns of the concatenated input set to 0 (those joints' readings)."""
+    ``ignored_inputs``: the columns of the concatenated input set to 0 (those joints' readings);
+    ``residual_bound``: per action, the bound (action units, 0: none) on the MLP's part while the
+    command travels (:meth:`GaitPrior.mean`)."""
 
     def __init__(self, obs: TensorDict, obs_groups: dict[str, list[str]], obs_set: str, output_dim: int,
                  hidden_dims: tuple[int, ...] | list[int] = (256, 256, 256), activation: str = "elu",
                  obs_normalization: bool = False, distribution_cfg: dict | None = None,
                  swing_action: list[list[float]] | None = None, stance_share: float = 0.6,
                  held_actions: list[int] | tuple[int, ...] = (),
-                 ignored_inputs: list[int] | tuple[int, ...] = ()) -> None:
+                 ignored_inputs: list[int] | tuple[int, ...] = (),
+                 residual_bound: list[float] | None = None) -> None:
         groups = list(obs_groups[obs_set])
         missing = [g for g in (COMMAND, GAIT_CLOCK) if g not in groups]
         if missing:
@@ -99,14 +124,17 @@ class GaitPriorActor(MLPModel):
             raise ValueError(f"GaitPriorActor: held_actions {held}; expected indices of the {output_dim} actions")
         free = torch.ones(output_dim)
         free[held] = 0.0
-        self.register_buffer("free_actions", free, persistent=False)
+        bound = torch.zeros(output_dim) if residual_bound is None else torch.as_tensor(residual_bound, dtype=torch.float32)
+        if bound.shape != (output_dim,) or not bool(torch.all(bound >= 0.0)):
+            raise ValueError(f"GaitPriorActor: residual_bound {bound.tolist()}; expected {output_dim} bounds >= 0 "
+                             "(0: unbounded)")
         ignored = sorted({int(i) for i in ignored_inputs})
         if any(not 0 <= i < self.obs_dim for i in ignored):
             raise ValueError(f"GaitPriorActor: ignored_inputs {ignored}; expected columns of its {self.obs_dim} inputs")
         read = torch.ones(self.obs_dim)
         read[ignored] = 0.0
         self.register_buffer("read_inputs", read, persistent=False)
-        self.prior = GaitPrior(swing, stance_share)
+        self.prior = GaitPrior(swing, stance_share, bound, free)
         self.input_slices, start = {}, 0
         for g in self.obs_groups:
             self.input_slices[g] = slice(start, start + int(obs[g].shape[-1]))
@@ -123,7 +151,7 @@ class GaitPriorActor(MLPModel):
                 stochastic_output: bool = False) -> torch.Tensor:
         if masks is not None:
             raise ValueError("GaitPriorActor: padded (recurrent) batches are not supported")
-        mean = (self.mlp(self.get_latent(obs)) + self.prior(obs[GAIT_CLOCK], obs[COMMAND])) * self.free_actions
+        mean = self.prior.mean(self.mlp(self.get_latent(obs)), obs[GAIT_CLOCK], obs[COMMAND])
         if self.distribution is None:
             return mean
         if stochastic_output:
@@ -146,16 +174,15 @@ class _ConcatenatedGaitPriorActor(nn.Module):
     def __init__(self, actor: GaitPriorActor) -> None:
         super().__init__()
         self.policy = MLPModel.as_onnx(actor)
-        self.prior = GaitPrior(actor.prior.swing_action.clone(), actor.prior.stance_share)
-        self.register_buffer("free_actions", actor.free_actions.clone(), persistent=False)
+        self.prior = GaitPrior(actor.prior.swing_action.clone(), actor.prior.stance_share,
+                               actor.prior.residual_bound.clone(), actor.prior.free_actions.clone())
         self.register_buffer("read_inputs", actor.read_inputs.clone(), persistent=False)
         self.clock = actor.input_slices[GAIT_CLOCK]
         self.command = actor.input_slices[COMMAND]
         self.input_size = actor.obs_dim
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        mean = self.policy(x * self.read_inputs) + self.prior(x[..., self.clock], x[..., self.command])
-        return mean * self.free_actions
+        return self.prior.mean(self.policy(x * self.read_inputs), x[..., self.clock], x[..., self.command])
 
     def get_dummy_inputs(self) -> tuple[torch.Tensor]:
         return (torch.zeros(1, self.input_size),)

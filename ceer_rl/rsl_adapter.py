@@ -373,8 +373,9 @@ def resolve_unsensed_terms(train_cfg: dict, env: CeerVectorEnv) -> dict:
 def resolve_gait_prior(train_cfg: dict, env: CeerVectorEnv) -> dict:
     """A copy of ``train_cfg`` whose gait-prior actor (``ceer_rl.gait_prior:GaitPriorActor``) gets,
     from its ``gait_prior`` (``swing_amplitude_rad``, ``stance_share``: the task's ``task.gait``),
-    each foot's actions at the peak of its swing (``swing_action``) in ``env``'s action units, and
-    from its ``held_joints`` (the walker's ``task.held_joints``) the action indices whose mean it
+    each foot's actions at the peak of its swing (``swing_action``) in ``env``'s action units and,
+    from ``gait_prior.residual_bound_rad`` ({joint: rad}), the bounds on the MLP's part while the
+    command travels (``residual_bound``, action units), and from its ``held_joints`` (the walker's ``task.held_joints``) the action indices whose mean it
     keeps at 0 (``held_actions``), so that its graph holds them in any env (the gate plays it in the
     student's, which holds none), and the columns of its input that read them (``ignored_inputs``).
     An env holding joints the actor does not is refused: the actor's mean there would be whatever
@@ -404,11 +405,19 @@ def resolve_gait_prior(train_cfg: dict, env: CeerVectorEnv) -> dict:
         if is_prior_actor:
             raise ValueError("algo.actor: GaitPriorActor needs gait_prior: {swing_amplitude_rad, stance_share}")
         return cfg
-    if sorted(prior) != ["stance_share", "swing_amplitude_rad"]:
+    if not {"stance_share", "swing_amplitude_rad"} <= set(prior) <= {"stance_share", "swing_amplitude_rad",
+                                                                      "residual_bound_rad"}:
         raise ValueError(f"algo.actor.gait_prior: {dict(prior)}; expected swing_amplitude_rad (rad) and "
-                         "stance_share (a share of the cycle)")
+                         "stance_share (a share of the cycle), and optionally residual_bound_rad ({joint: rad})")
     actor["swing_action"] = (swing_offsets_rad(float(prior["swing_amplitude_rad"])) / env.action_scale).tolist()
     actor["stance_share"] = float(prior["stance_share"])
+    bound = np.zeros(len(JOINT_NAMES))
+    for joint, rad in dict(prior.get("residual_bound_rad") or {}).items():
+        if joint not in JOINT_NAMES or not float(rad) > 0.0:
+            raise ValueError(f"algo.actor.gait_prior.residual_bound_rad.{joint}: {rad}; expected a G1 joint's "
+                             "name and a bound > 0 (rad)")
+        bound[JOINT_NAMES.index(joint)] = float(rad) / env.action_scale[JOINT_NAMES.index(joint)]
+    actor["residual_bound"] = bound.tolist()
     actor["held_actions"] = [JOINT_NAMES.index(j) for j in held]
     actor["ignored_inputs"], start = [], 0
     for group in cfg["obs_groups"]["actor"]:

@@ -124,6 +124,27 @@ def test_held_actions_have_a_zero_mean_in_torch_and_in_the_export_form():
         _actor(held_actions=[A])
 
 
+def test_a_bounded_residual_is_squashed_while_the_command_travels_alone():
+    knee = JOINT_NAMES.index("left_knee_joint")
+    bound = np.zeros(A)
+    bound[knee] = 0.2
+    actor = _actor(residual_bound=bound.tolist())
+    with torch.no_grad():
+        actor.mlp[-1].bias[knee] = 3.0  # far past the bound
+        obs = _obs(np.array([0.1, 0.1]), np.array([0.2, 0.0]))  # phase 0.1: both feet down, no pattern
+        raw = actor.mlp(actor.get_latent(obs))
+        mean = actor(obs)
+        exported = actor.as_onnx().eval()(torch.cat([obs[g] for g in GROUPS["actor"]], dim=-1))
+    np.testing.assert_allclose(mean[0, knee], 0.2 * np.tanh(raw[0, knee].item() / 0.2), atol=1e-6)
+    assert 0.19 < mean[0, knee] <= 0.2 and raw[0, knee] > 2.0
+    np.testing.assert_allclose(mean[1], raw[1], atol=1e-6)  # standing still: the MLP's own
+    others = [i for i in range(A) if i != knee]
+    np.testing.assert_allclose(mean[0, others], raw[0, others], atol=1e-6)
+    np.testing.assert_allclose(exported, mean, atol=1e-6)
+    with pytest.raises(ValueError, match="residual_bound .*expected 29 bounds >= 0"):
+        _actor(residual_bound=[-1.0] * A)
+
+
 def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
     from hydra import compose, initialize_config_module
 
@@ -135,7 +156,8 @@ def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
     train = runner_cfg(cfg)
     assert train["actor"]["class_name"] == "ceer_rl.gait_prior:GaitPriorActor"
     assert train["actor"]["gait_prior"] == {"swing_amplitude_rad": cfg.task.gait.swing_amplitude_rad,
-                                            "stance_share": cfg.task.gait.stance_share}
+                                            "stance_share": cfg.task.gait.stance_share,
+                                            "residual_bound_rad": {"left_knee_joint": 0.3, "right_knee_joint": 0.3}}
     env = make_env(cfg, num_envs=2, seed=0)
     resolved = resolve_gait_prior(train, env)
     swing = np.array(resolved["actor"]["swing_action"])
@@ -143,11 +165,15 @@ def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
     assert "gait_prior" not in resolved["actor"] and "gait_prior" in train["actor"]  # a copy
     actor = make_runner(env, train, log_dir=None, quiet=True).alg.get_policy()
     assert isinstance(actor, GaitPriorActor) and actor.prior.stance_share == 0.6
+    knees = [JOINT_NAMES.index("left_knee_joint"), JOINT_NAMES.index("right_knee_joint")]
+    bound = np.array(resolved["actor"]["residual_bound"])
+    np.testing.assert_allclose(bound[knees] * env.action_scale[knees], [0.3, 0.3], atol=1e-12)
+    assert np.count_nonzero(bound) == 2
     # it acts on the legs alone: the env drops the waist's and arms' actions, the actor's mean there is 0
     upper = [JOINT_NAMES.index(j) for j in UPPER_BODY_JOINTS]
     assert list(cfg.task.held_joints) == list(UPPER_BODY_JOINTS) and list(env.held_action_ids) == upper
     assert resolved["actor"]["held_actions"] == upper and "held_joints" not in resolved["actor"]
-    np.testing.assert_array_equal(actor.free_actions.numpy(), np.isin(np.arange(A), upper, invert=True))
+    np.testing.assert_array_equal(actor.prior.free_actions.numpy(), np.isin(np.arange(A), upper, invert=True))
     # nor does it read them: the held joints' positions and last actions in proprio change nothing
     assert resolved["actor"]["ignored_inputs"] == env.joint_columns("proprio", upper).tolist()
     obs = TensorDict({g: torch.from_numpy(v.copy()) for g, v in env.observations().items()}, batch_size=[2])
@@ -166,6 +192,9 @@ def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
     with pytest.raises(ValueError, match=r"algo.actor.held_joints: \['left_elbow'\] are not joints of the G1"):
         resolve_gait_prior(misnamed, env)
 
+    unbounded = {**train["actor"]["gait_prior"], "residual_bound_rad": {"left_knee": 0.3}}
+    with pytest.raises(ValueError, match=r"residual_bound_rad.left_knee: 0.3; expected a G1 joint's name"):
+        resolve_gait_prior({**train, "actor": {**train["actor"], "gait_prior": unbounded}}, env)
     bad = {**train, "actor": {**train["actor"], "gait_prior": {"swing_amplitude_rad": 0.3}}}
     with pytest.raises(ValueError, match="algo.actor.gait_prior: .*expected swing_amplitude_rad"):
         resolve_gait_prior(bad, env)

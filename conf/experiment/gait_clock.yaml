@@ -26,7 +26,13 @@ algo:
     critic: [proprio, command_ee, privileged, gait_clock]
   actor:
     class_name: ceer_rl.gait_prior:GaitPriorActor
-    gait_prior: {swing_amplitude_rad: '${task.gait.swing_amplitude_rad}', stance_share: '${task.gait.stance_share}'}
+    # While the command travels the MLP adds at most 0.3 rad to either knee (b tanh(x / b)): half the
+    # pattern's 0.6-rad lift at the swing's peak, so it cannot cancel the step. Without the bound the
+    # legs-only walker had cancelled it by iteration 900 and stood (2026-12-25-walker-legs-only.md).
+    gait_prior:
+      swing_amplitude_rad: '${task.gait.swing_amplitude_rad}'
+      stance_share: '${task.gait.stance_share}'
+      residual_bound_rad: {left_knee_joint: 0.3, right_knee_joint: 0.3}
     held_joints: '${task.held_joints}'
 run_name: gait_clock
 # The stage's schedule on the task's tracking weights (3, 1.5) from the start: the clock's rewards
