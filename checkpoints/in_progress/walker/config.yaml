@@ -44,6 +44,8 @@ task:
     torque: -1.0e-05
     joint_limit: -5.0
     undesired_contacts: -1.0
+    gait_contact: 1.0
+    gait_leg_pattern: 0.5
     alive: 2.0
     termination: -200.0
   randomization:
@@ -67,7 +69,29 @@ task:
     action_history: 2
     imu_history: 25
     noise: true
+    gait_clock_period_s: 0.8
+  gait:
+    stance_share: 0.6
+    swing_amplitude_rad: 0.3
   episode_length_s: 20.0
+  held_joints:
+  - waist_yaw_joint
+  - waist_roll_joint
+  - waist_pitch_joint
+  - left_shoulder_pitch_joint
+  - left_shoulder_roll_joint
+  - left_shoulder_yaw_joint
+  - left_elbow_joint
+  - left_wrist_roll_joint
+  - left_wrist_pitch_joint
+  - left_wrist_yaw_joint
+  - right_shoulder_pitch_joint
+  - right_shoulder_roll_joint
+  - right_shoulder_yaw_joint
+  - right_elbow_joint
+  - right_wrist_roll_joint
+  - right_wrist_pitch_joint
+  - right_wrist_yaw_joint
 algo:
   num_steps_per_env: 24
   save_interval: 25
@@ -77,12 +101,14 @@ algo:
     actor:
     - proprio
     - command_ee
+    - gait_clock
     critic:
     - proprio
     - command_ee
     - privileged
+    - gait_clock
   actor:
-    class_name: MLPModel
+    class_name: ceer_rl.gait_prior:GaitPriorActor
     hidden_dims:
     - 512
     - 256
@@ -93,6 +119,30 @@ algo:
       class_name: GaussianDistribution
       init_std: 0.5
       std_type: scalar
+    gait_prior:
+      swing_amplitude_rad: 0.3
+      stance_share: 0.6
+      residual_bound_rad:
+        left_knee_joint: 0.3
+        right_knee_joint: 0.3
+    held_joints:
+    - waist_yaw_joint
+    - waist_roll_joint
+    - waist_pitch_joint
+    - left_shoulder_pitch_joint
+    - left_shoulder_roll_joint
+    - left_shoulder_yaw_joint
+    - left_elbow_joint
+    - left_wrist_roll_joint
+    - left_wrist_pitch_joint
+    - left_wrist_yaw_joint
+    - right_shoulder_pitch_joint
+    - right_shoulder_roll_joint
+    - right_shoulder_yaw_joint
+    - right_elbow_joint
+    - right_wrist_roll_joint
+    - right_wrist_pitch_joint
+    - right_wrist_yaw_joint
   critic:
     class_name: MLPModel
     hidden_dims:
@@ -119,9 +169,9 @@ env:
   sim_threads: 0
 seed: 0
 max_iterations: 6000
-run_name: seed0
+run_name: legs_only_bounded
 resume: true
-run_dir: runs/walker/seed0
+run_dir: runs/walker/legs_only_bounded
 resume_from: null
 init_from: null
 torch_threads: 1
@@ -138,26 +188,10 @@ schedule:
         yaw_rate_rad_s:
         - -1.0
         - 1.0
-      rewards:
-        lin_vel: 1.0
-        yaw_rate: 1.0
     algo:
       algorithm:
         entropy_coef: 0.005
-- start: 2000
-  set:
-    task:
-      command:
-        lin_vel_x_m_s:
-        - -1.0
-        - 1.2
-      rewards:
-        lin_vel: 1.0
-        yaw_rate: 1.0
-    algo:
-      algorithm:
-        entropy_coef: 0.005
-- start: 2200
+- start: 1500
   set:
     task:
       command:
@@ -167,7 +201,7 @@ schedule:
     algo:
       algorithm:
         entropy_coef: 0.005
-- start: 2850
+- start: 2500
   set:
     task:
       command:
