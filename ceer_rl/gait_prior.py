@@ -124,7 +124,8 @@ class GaitPriorActor(MLPModel):
             raise ValueError(f"GaitPriorActor: held_actions {held}; expected indices of the {output_dim} actions")
         free = torch.ones(output_dim)
         free[held] = 0.0
-        bound = torch.zeros(output_dim) if residual_bound is None else torch.as_tensor(residual_bound, dtype=torch.float32)
+        bound = torch.as_tensor(residual_bound if residual_bound is not None else [0.0] * output_dim,
+                                dtype=torch.float32)
         if bound.shape != (output_dim,) or not bool(torch.all(bound >= 0.0)):
             raise ValueError(f"GaitPriorActor: residual_bound {bound.tolist()}; expected {output_dim} bounds >= 0 "
                              "(0: unbounded)")

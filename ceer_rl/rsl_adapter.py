@@ -375,9 +375,10 @@ def resolve_gait_prior(train_cfg: dict, env: CeerVectorEnv) -> dict:
     from its ``gait_prior`` (``swing_amplitude_rad``, ``stance_share``: the task's ``task.gait``),
     each foot's actions at the peak of its swing (``swing_action``) in ``env``'s action units and,
     from ``gait_prior.residual_bound_rad`` ({joint: rad}), the bounds on the MLP's part while the
-    command travels (``residual_bound``, action units), and from its ``held_joints`` (the walker's ``task.held_joints``) the action indices whose mean it
-    keeps at 0 (``held_actions``), so that its graph holds them in any env (the gate plays it in the
-    student's, which holds none), and the columns of its input that read them (``ignored_inputs``).
+    command travels (``residual_bound``, action units), and from its ``held_joints`` (the walker's
+    ``task.held_joints``) the action indices whose mean it keeps at 0 (``held_actions``), so that
+    its graph holds them in any env (the gate plays it in the student's, which holds none), and the
+    columns of its input that read them (``ignored_inputs``).
     An env holding joints the actor does not is refused: the actor's mean there would be whatever
     training left."""
     from ceer_envs.mdp.gait import swing_offsets_rad
