@@ -60,15 +60,12 @@ class GaitPrior(nn.Module):
     command travels, each action with a ``residual_bound`` b > 0 takes b tanh(x / b) of the MLP's
     x (so that the MLP cannot cancel the pattern there), and held actions (``free_actions`` 0) are 0."""
 
-    def __init__(self, swing_action: torch.Tensor, stance_share: float, residual_bound: torch.Tensor | None = None,
-                 free_actions: torch.Tensor | None = None) -> None:
+    def __init__(self, swing_action: torch.Tensor, stance_share: float, residual_bound: torch.Tensor,
+                 free_actions: torch.Tensor) -> None:
         super().__init__()
-        width = swing_action.shape[-1]
-        bound = torch.zeros(width) if residual_bound is None else residual_bound.float()
         self.register_buffer("swing_action", swing_action.float(), persistent=False)  # (2, A)
-        self.register_buffer("residual_bound", bound, persistent=False)  # (A,), 0: unbounded
-        self.register_buffer("free_actions", torch.ones(width) if free_actions is None else free_actions.float(),
-                             persistent=False)
+        self.register_buffer("residual_bound", residual_bound.float(), persistent=False)  # (A,), 0: unbounded
+        self.register_buffer("free_actions", free_actions.float(), persistent=False)  # (A,), 0: held
         self.stance_share = float(stance_share)
 
     @staticmethod
@@ -141,12 +138,16 @@ class GaitPriorActor(MLPModel):
             self.input_slices[g] = slice(start, start + int(obs[g].shape[-1]))
             start += int(obs[g].shape[-1])
 
+    def _read_input(self, obs: TensorDict) -> torch.Tensor:
+        """The groups side by side, the ignored columns set to 0 (what the normaliser and MLP see)."""
+        return torch.cat([obs[g] for g in self.obs_groups], dim=-1) * self.read_inputs
+
     def get_latent(self, obs: TensorDict, masks: torch.Tensor | None = None, hidden_state=None) -> torch.Tensor:
-        return self.obs_normalizer(torch.cat([obs[g] for g in self.obs_groups], dim=-1) * self.read_inputs)
+        return self.obs_normalizer(self._read_input(obs))
 
     def update_normalization(self, obs: TensorDict) -> None:
         if self.obs_normalization:
-            self.obs_normalizer.update(torch.cat([obs[g] for g in self.obs_groups], dim=-1) * self.read_inputs)
+            self.obs_normalizer.update(self._read_input(obs))
 
     def forward(self, obs: TensorDict, masks: torch.Tensor | None = None, hidden_state=None,
                 stochastic_output: bool = False) -> torch.Tensor:
