@@ -33,6 +33,7 @@ import torch.nn as nn
 from rsl_rl.models import MLPModel
 from tensordict import TensorDict
 
+from ceer_envs.command import ROOT_HORIZON_S
 from ceer_envs.mdp.gait import GAIT_CLOCK
 from ceer_rl.gate import TRAVEL_COLUMNS, TURN_COLUMN
 
@@ -43,38 +44,83 @@ STILL_TOLERANCE = 1e-6
 """|root motion| up to which the command stands still (m over the horizon, rad)."""
 
 
+def _foot_phases_of_clock(clock: torch.Tensor) -> torch.Tensor:
+    """Each foot's (left, right) phase in its cycle from the clock's (sin, cos). Shape: (N, 2)"""
+    phase = torch.remainder(torch.atan2(clock[..., 0], clock[..., 1]) / (2.0 * math.pi), 1.0)
+    return torch.stack([phase, torch.remainder(phase + 0.5, 1.0)], dim=-1)
+
+
 def swing_lift_of_clock(clock: torch.Tensor, stance_share: float) -> torch.Tensor:
     """Each foot's (left, right) swing lift from the clock's (sin, cos): sin(pi s), s its progress
     through its swing, 0 in stance (``ceer_envs.mdp.gait.swing_lift`` of the clock's time).
     Shape: (N, 2)"""
-    phase = torch.remainder(torch.atan2(clock[..., 0], clock[..., 1]) / (2.0 * math.pi), 1.0)
-    feet = torch.stack([phase, torch.remainder(phase + 0.5, 1.0)], dim=-1)
+    feet = _foot_phases_of_clock(clock)
     progress = torch.clamp((feet - stance_share) / (1.0 - stance_share), 0.0, 1.0)
     return torch.where(feet >= stance_share, torch.sin(math.pi * progress), torch.zeros_like(feet))
 
 
+def stride_sweep_of_clock(clock: torch.Tensor, stance_share: float) -> torch.Tensor:
+    """Each foot's (left, right) place along its stride from the clock's (sin, cos), -1 in front
+    of the hip to +1 behind it (``ceer_envs.mdp.gait.stride_sweep`` of the clock's time). Shape: (N, 2)"""
+    feet = _foot_phases_of_clock(clock)
+    progress = torch.clamp((feet - stance_share) / (1.0 - stance_share), 0.0, 1.0)
+    return torch.where(feet < stance_share, -1.0 + 2.0 * feet / stance_share, torch.cos(math.pi * progress))
+
+
+def velocity_of_command(command: torch.Tensor, horizon_s: float = ROOT_HORIZON_S) -> torch.Tensor:
+    """The heading-frame (vx, vy, yaw rate) whose arc over ``horizon_s`` is the command's root
+    motion (``ceer_envs.command.velocity_from_root_motion``). Shape: (N, 3)"""
+    m = command[..., [*TRAVEL_COLUMNS, TURN_COLUMN]]
+    w = m[..., 2] / horizon_s
+    wt = w * horizon_s
+    small = wt.abs() < 1e-4
+    safe = torch.where(small, torch.ones_like(w), w)
+    a = torch.where(small, horizon_s * (1.0 - wt**2 / 6.0), torch.sin(wt) / safe)
+    b = torch.where(small, w * horizon_s**2 / 2.0, (1.0 - torch.cos(wt)) / safe)
+    det = a * a + b * b
+    return torch.stack([(a * m[..., 0] + b * m[..., 1]) / det, (a * m[..., 1] - b * m[..., 0]) / det, w], dim=-1)
+
+
 class GaitPrior(nn.Module):
-    """(clock, command) -> the swing pattern's actions while the command travels. Shape: (N, A)
+    """(clock, command) -> the pattern's actions while the command travels: each foot's swing lift
+    times ``swing_action`` (2, A) plus, where ``leg_length_m`` > 0, its stride (the amplitudes of the
+    command's velocity, :func:`ceer_envs.mdp.gait.stride_amplitudes_rad`, times its sweep along the
+    stride times ``stride_action`` (3 amplitudes, 2 feet, A): actions per radian). Shape: (N, A)
 
     :meth:`mean` puts an MLP's output and the pattern together into the actor's mean: while the
     command travels, each action with a ``residual_bound`` b > 0 takes b tanh(x / b) of the MLP's
     x (so that the MLP cannot cancel the pattern there), and held actions (``free_actions`` 0) are 0."""
 
     def __init__(self, swing_action: torch.Tensor, stance_share: float, residual_bound: torch.Tensor,
-                 free_actions: torch.Tensor) -> None:
+                 free_actions: torch.Tensor, stride_action: torch.Tensor, period_s: float,
+                 leg_length_m: float) -> None:
         super().__init__()
         self.register_buffer("swing_action", swing_action.float(), persistent=False)  # (2, A)
         self.register_buffer("residual_bound", residual_bound.float(), persistent=False)  # (A,), 0: unbounded
         self.register_buffer("free_actions", free_actions.float(), persistent=False)  # (A,), 0: held
-        self.stance_share = float(stance_share)
+        self.register_buffer("stride_action", stride_action.float(), persistent=False)  # (3, 2, A)
+        self.stance_share, self.period_s, self.leg_length_m = float(stance_share), float(period_s), float(leg_length_m)
 
     @staticmethod
     def travels(command: torch.Tensor) -> torch.Tensor:
         """Whether each command's root moves (N, 1)."""
         return (command[..., ROOT_MOTION_COLUMNS].abs() > STILL_TOLERANCE).any(dim=-1, keepdim=True)
 
+    def stride(self, clock: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
+        """The stride's actions (N, A) (whatever the command; :meth:`forward` gates them)."""
+        v = velocity_of_command(command)
+        half = 0.5 * self.stance_share * self.period_s
+        amp = torch.stack([torch.asin(torch.clamp(v[..., 0] * half / self.leg_length_m, -1.0, 1.0)),
+                           torch.asin(torch.clamp(v[..., 1] * half / self.leg_length_m, -1.0, 1.0)),
+                           v[..., 2] * half], dim=-1)
+        per_foot = amp.unsqueeze(-1) * stride_sweep_of_clock(clock, self.stance_share).unsqueeze(-2)  # (N, 3, 2)
+        return per_foot.flatten(-2) @ self.stride_action.flatten(0, 1)
+
     def forward(self, clock: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
-        return swing_lift_of_clock(clock, self.stance_share) @ self.swing_action * self.travels(command).to(clock.dtype)
+        pattern = swing_lift_of_clock(clock, self.stance_share) @ self.swing_action
+        if self.leg_length_m > 0.0:
+            pattern = pattern + self.stride(clock, command)
+        return pattern * self.travels(command).to(clock.dtype)
 
     def mean(self, mlp_out: torch.Tensor, clock: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
         """The actor's mean from its MLP's output (N, A)."""
@@ -84,6 +130,11 @@ class GaitPrior(nn.Module):
         residual = torch.where(self.travels(command), squashed, mlp_out)
         return (residual + self(clock, command)) * self.free_actions
 
+    def copy(self) -> GaitPrior:
+        """A prior with the same settings (buffers cloned)."""
+        return GaitPrior(self.swing_action.clone(), self.stance_share, self.residual_bound.clone(),
+                         self.free_actions.clone(), self.stride_action.clone(), self.period_s, self.leg_length_m)
+
 
 class GaitPriorActor(MLPModel):
     """rsl-rl's MLP actor whose mean is the MLP's output plus :class:`GaitPrior`'s
@@ -92,7 +143,9 @@ class GaitPriorActor(MLPModel):
     ``held_actions``: the action indices whose mean is 0 (``algo.actor.held_joints``, resolved);
     ``ignored_inputs``: the columns of the concatenated input set to 0 (those joints' readings);
     ``residual_bound``: per action, the bound (action units, 0: none) on the MLP's part while the
-    command travels (:meth:`GaitPrior.mean`)."""
+    command travels (:meth:`GaitPrior.mean`); ``stride_action`` (3 amplitudes, 2 feet, A: actions per
+    radian), ``period_s`` (the clock's) and ``stride_leg_length_m`` (0: none): the stride that carries
+    the command's velocity (:class:`GaitPrior`)."""
 
     def __init__(self, obs: TensorDict, obs_groups: dict[str, list[str]], obs_set: str, output_dim: int,
                  hidden_dims: tuple[int, ...] | list[int] = (256, 256, 256), activation: str = "elu",
@@ -100,7 +153,8 @@ class GaitPriorActor(MLPModel):
                  swing_action: list[list[float]] | None = None, stance_share: float = 0.6,
                  held_actions: list[int] | tuple[int, ...] = (),
                  ignored_inputs: list[int] | tuple[int, ...] = (),
-                 residual_bound: list[float] | None = None) -> None:
+                 residual_bound: list[float] | None = None, stride_action: list | None = None,
+                 period_s: float = 0.0, stride_leg_length_m: float = 0.0) -> None:
         groups = list(obs_groups[obs_set])
         missing = [g for g in (COMMAND, GAIT_CLOCK) if g not in groups]
         if missing:
@@ -132,7 +186,16 @@ class GaitPriorActor(MLPModel):
         read = torch.ones(self.obs_dim)
         read[ignored] = 0.0
         self.register_buffer("read_inputs", read, persistent=False)
-        self.prior = GaitPrior(swing, stance_share, bound, free)
+        stride = torch.as_tensor(stride_action if stride_action is not None else [[[0.0] * output_dim] * 2] * 3,
+                                 dtype=torch.float32)
+        if stride.shape != (3, 2, output_dim):
+            raise ValueError(f"GaitPriorActor: stride_action has shape {tuple(stride.shape)}; expected "
+                             f"(3, 2, {output_dim}) (algo.actor.gait_prior resolved by "
+                             "ceer_rl.rsl_adapter.resolve_gait_prior)")
+        if stride_leg_length_m < 0.0 or (stride_leg_length_m > 0.0 and not period_s > 0.0):
+            raise ValueError(f"GaitPriorActor: stride_leg_length_m {stride_leg_length_m}, period_s {period_s}; "
+                             "expected a length >= 0 (m; 0: no stride) and, with a stride, the clock's period > 0 (s)")
+        self.prior = GaitPrior(swing, stance_share, bound, free, stride, period_s, stride_leg_length_m)
         self.input_slices, start = {}, 0
         for g in self.obs_groups:
             self.input_slices[g] = slice(start, start + int(obs[g].shape[-1]))
@@ -176,8 +239,7 @@ class _ConcatenatedGaitPriorActor(nn.Module):
     def __init__(self, actor: GaitPriorActor) -> None:
         super().__init__()
         self.policy = MLPModel.as_onnx(actor)
-        self.prior = GaitPrior(actor.prior.swing_action.clone(), actor.prior.stance_share,
-                               actor.prior.residual_bound.clone(), actor.prior.free_actions.clone())
+        self.prior = actor.prior.copy()
         self.register_buffer("read_inputs", actor.read_inputs.clone(), persistent=False)
         self.clock = actor.input_slices[GAIT_CLOCK]
         self.command = actor.input_slices[COMMAND]

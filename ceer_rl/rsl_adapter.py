@@ -375,13 +375,15 @@ def resolve_gait_prior(train_cfg: dict, env: CeerVectorEnv) -> dict:
     from its ``gait_prior`` (``swing_amplitude_rad``, ``stance_share``: the task's ``task.gait``),
     each foot's actions at the peak of its swing (``swing_action``) in ``env``'s action units and,
     from ``gait_prior.residual_bound_rad`` ({joint: rad}), the bounds on the MLP's part while the
-    command travels (``residual_bound``, action units), and from its ``held_joints`` (the walker's
+    command travels (``residual_bound``, action units), from ``gait_prior.stride_leg_length_m`` (m,
+    ``task.gait``'s) and ``period_s`` (the clock's) the stride that carries the command's velocity
+    (``stride_action``: actions per radian of each stride amplitude), and from its ``held_joints`` (the walker's
     ``task.held_joints``) the action indices whose mean it keeps at 0 (``held_actions``), so that
     its graph holds them in any env (the gate plays it in the student's, which holds none), and the
     columns of its input that read them (``ignored_inputs``).
     An env holding joints the actor does not is refused: the actor's mean there would be whatever
     training left."""
-    from ceer_envs.mdp.gait import swing_offsets_rad
+    from ceer_envs.mdp.gait import stride_offsets_per_rad, swing_offsets_rad
     from ceer_robots.g1 import JOINT_NAMES
 
     cfg = copy.deepcopy(train_cfg)
@@ -406,12 +408,20 @@ def resolve_gait_prior(train_cfg: dict, env: CeerVectorEnv) -> dict:
         if is_prior_actor:
             raise ValueError("algo.actor: GaitPriorActor needs gait_prior: {swing_amplitude_rad, stance_share}")
         return cfg
-    if not {"stance_share", "swing_amplitude_rad"} <= set(prior) <= {"stance_share", "swing_amplitude_rad",
-                                                                      "residual_bound_rad"}:
+    optional = {"residual_bound_rad", "stride_leg_length_m", "period_s"}
+    if not {"stance_share", "swing_amplitude_rad"} <= set(prior) <= {"stance_share", "swing_amplitude_rad", *optional}:
         raise ValueError(f"algo.actor.gait_prior: {dict(prior)}; expected swing_amplitude_rad (rad) and "
-                         "stance_share (a share of the cycle), and optionally residual_bound_rad ({joint: rad})")
+                         "stance_share (a share of the cycle), and optionally residual_bound_rad ({joint: rad}) "
+                         "and stride_leg_length_m (m) with period_s (the clock's, s)")
     actor["swing_action"] = (swing_offsets_rad(float(prior["swing_amplitude_rad"])) / env.action_scale).tolist()
     actor["stance_share"] = float(prior["stance_share"])
+    leg_length = float(prior.get("stride_leg_length_m", 0.0))
+    if leg_length:
+        if "period_s" not in prior:
+            raise ValueError("algo.actor.gait_prior.period_s: missing; a stride (stride_leg_length_m "
+                             f"{leg_length}) needs the clock's period (s): ${{task.observations.gait_clock_period_s}}")
+        actor["stride_action"] = (stride_offsets_per_rad() / env.action_scale).tolist()
+        actor["stride_leg_length_m"], actor["period_s"] = leg_length, float(prior["period_s"])
     bound = np.zeros(len(JOINT_NAMES))
     for joint, rad in dict(prior.get("residual_bound_rad") or {}).items():
         if joint not in JOINT_NAMES or not float(rad) > 0.0:

@@ -9,6 +9,7 @@ from tensordict import TensorDict
 from ceer_envs import mirror as mir
 from ceer_envs.mdp import gait
 from ceer_envs.tasks.walk import UPPER_BODY_JOINTS
+from ceer_envs.command import root_motion_from_velocity
 from ceer_rl.gait_prior import GaitPriorActor, swing_lift_of_clock
 from ceer_robots.g1 import JOINT_NAMES
 
@@ -81,12 +82,45 @@ def test_the_prior_mirrors_with_the_clock():
     np.testing.assert_allclose(mirrored, mir.apply(prior, (perm, sign)), atol=1e-5)
 
 
+def _strided_actor() -> GaitPriorActor:
+    return _actor(scale=0.5, stride_action=(gait.stride_offsets_per_rad() / 0.5).tolist(), period_s=0.8,
+                  stride_leg_length_m=0.6)
+
+
+def test_the_stride_is_the_envs_stride_of_the_commands_velocity_and_it_mirrors():
+    """The actor reads the velocity back from the command's arc: its pattern is the env's swing
+    plus stride (``ceer_envs.mdp.gait``) for the commanded velocity, in action units; the pattern of
+    the mirrored clock and command is the mirror of the pattern."""
+    actor, rng, n = _strided_actor(), np.random.default_rng(2), 48
+    t = rng.uniform(0.0, 4.0, n)
+    velocity = np.c_[rng.uniform(-1.6, 1.2, n), rng.uniform(-0.4, 0.4, n), rng.uniform(-1.2, 1.2, n)]
+    command = torch.zeros(n, 16)
+    command[:, [0, 1, 3]] = torch.as_tensor(root_motion_from_velocity(velocity[:, :2], velocity[:, 2]),
+                                            dtype=torch.float32)
+    clock = torch.as_tensor(gait.gait_clock_features(t, 0.8), dtype=torch.float32)
+    cfg = gait.GaitCfg(stride_leg_length_m=0.6)
+    expected = (gait.swing_lift(t, 0.8, 0.6) @ gait.swing_offsets_rad(0.3)
+                + gait.stride_offsets_rad(t, velocity, 0.8, cfg)) / 0.5
+    with torch.no_grad():
+        pattern = actor.prior(clock, command).numpy()
+        mirrored_command = torch.as_tensor(mir.apply(command.numpy(), mir.ee_root_command(16)), dtype=torch.float32)
+        mirrored = actor.prior(-clock, mirrored_command).numpy()
+    np.testing.assert_allclose(pattern, expected, atol=2e-5)
+    assert np.abs(pattern[:, [JOINT_NAMES.index("left_hip_yaw_joint")]]).max() > 0.1  # the stride is in it
+    np.testing.assert_allclose(mirrored, mir.apply(pattern, mir.action_mirror()), atol=2e-5)
+    with pytest.raises(ValueError, match=r"stride_action has shape \(2, 29\); expected \(3, 2, 29\)"):
+        _actor(stride_action=gait.swing_offsets_rad(0.3).tolist())
+    with pytest.raises(ValueError, match="stride_leg_length_m 0.6, period_s 0.0; expected .* the clock's period > 0"):
+        _actor(stride_leg_length_m=0.6)
+
+
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
 def test_the_export_form_adds_the_same_prior_and_onnxruntime_agrees(tmp_path):
     import onnxruntime as ort
 
-    actor = _actor()
+    actor = _strided_actor()
     obs = _obs(np.random.default_rng(1).uniform(0.0, 1.0, 16), np.r_[np.zeros(8), np.full(8, 0.3)])
+    obs["command_ee"][8:, 3] = torch.linspace(-1.0, 1.0, 8)  # turning too
     module = actor.as_onnx().eval()
     flat = torch.cat([obs[g] for g in GROUPS["actor"]], dim=-1)
     with torch.no_grad():
@@ -157,7 +191,8 @@ def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
     assert train["actor"]["class_name"] == "ceer_rl.gait_prior:GaitPriorActor"
     assert train["actor"]["gait_prior"] == {"swing_amplitude_rad": cfg.task.gait.swing_amplitude_rad,
                                             "stance_share": cfg.task.gait.stance_share,
-                                            "residual_bound_rad": {"left_knee_joint": 0.3, "right_knee_joint": 0.3}}
+                                            "residual_bound_rad": {"left_knee_joint": 0.3, "right_knee_joint": 0.3},
+                                            "stride_leg_length_m": 0.6, "period_s": 0.8}
     env = make_env(cfg, num_envs=2, seed=0)
     resolved = resolve_gait_prior(train, env)
     swing = np.array(resolved["actor"]["swing_action"])
@@ -165,6 +200,9 @@ def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
     assert "gait_prior" not in resolved["actor"] and "gait_prior" in train["actor"]  # a copy
     actor = make_runner(env, train, log_dir=None, quiet=True).alg.get_policy()
     assert isinstance(actor, GaitPriorActor) and actor.prior.stance_share == 0.6
+    assert (actor.prior.leg_length_m, actor.prior.period_s) == (0.6, 0.8)
+    np.testing.assert_allclose(np.array(resolved["actor"]["stride_action"]) * env.action_scale,
+                               gait.stride_offsets_per_rad(), atol=1e-12)
     knees = [JOINT_NAMES.index("left_knee_joint"), JOINT_NAMES.index("right_knee_joint")]
     bound = np.array(resolved["actor"]["residual_bound"])
     np.testing.assert_allclose(bound[knees] * env.action_scale[knees], [0.3, 0.3], atol=1e-12)
@@ -195,6 +233,9 @@ def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
     unbounded = {**train["actor"]["gait_prior"], "residual_bound_rad": {"left_knee": 0.3}}
     with pytest.raises(ValueError, match=r"residual_bound_rad.left_knee: 0.3; expected a G1 joint's name"):
         resolve_gait_prior({**train, "actor": {**train["actor"], "gait_prior": unbounded}}, env)
+    periodless = {k: v for k, v in train["actor"]["gait_prior"].items() if k != "period_s"}
+    with pytest.raises(ValueError, match=r"gait_prior.period_s: missing; a stride \(stride_leg_length_m 0.6\)"):
+        resolve_gait_prior({**train, "actor": {**train["actor"], "gait_prior": periodless}}, env)
     bad = {**train, "actor": {**train["actor"], "gait_prior": {"swing_amplitude_rad": 0.3}}}
     with pytest.raises(ValueError, match="algo.actor.gait_prior: .*expected swing_amplitude_rad"):
         resolve_gait_prior(bad, env)

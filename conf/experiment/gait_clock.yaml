@@ -14,6 +14,10 @@ defaults:
 task:
   observations: {gait_clock_period_s: 0.8}
   rewards: {gait_contact: 1.0, gait_leg_pattern: 0.5}
+  # The pattern carries the commanded velocity: each stance foot sweeps under the hip as far as the
+  # pelvis travels while it stands (and turns as it turns), the swing brings it forward again. In
+  # place, the walker marched for 2,350 iterations without following a command.
+  gait: {stride_leg_length_m: 0.6}
   # It acts on its 12 leg joints; the waist and arms stay at the default pose (their actions are
   # dropped by the env and their mean is 0 in the actor, so the gate's student env holds them too).
   # With all 29 in play the prior's run never met a command in 2,525 iterations.
@@ -35,6 +39,8 @@ algo:
       swing_amplitude_rad: '${task.gait.swing_amplitude_rad}'
       stance_share: '${task.gait.stance_share}'
       residual_bound_rad: {left_knee_joint: 0.3, right_knee_joint: 0.3}
+      stride_leg_length_m: '${task.gait.stride_leg_length_m}'
+      period_s: '${task.observations.gait_clock_period_s}'
     held_joints: '${task.held_joints}'
 run_name: gait_clock
 # The stage's schedule on the task's tracking weights (3, 1.5) from the start: the clock's rewards
