@@ -384,7 +384,7 @@ def resolve_gait_prior(train_cfg: dict, env: CeerVectorEnv) -> dict:
     An env holding joints the actor does not is refused: the actor's mean there would be whatever
     training left."""
     from ceer_envs.mdp.gait import stride_offsets_per_rad, swing_offsets_rad
-    from ceer_robots.g1 import JOINT_NAMES
+    from ceer_robots.g1 import JOINT_NAMES, joint_indices
 
     cfg = copy.deepcopy(train_cfg)
     actor = cfg.get("actor", {})
@@ -395,9 +395,7 @@ def resolve_gait_prior(train_cfg: dict, env: CeerVectorEnv) -> dict:
         if given and not is_prior_actor:
             raise ValueError(f"algo.actor.{key} is for ceer_rl.gait_prior:GaitPriorActor; this actor is "
                              f"{actor.get('class_name', 'MLPModel')}")
-    unknown = [j for j in held if j not in JOINT_NAMES]
-    if unknown:
-        raise ValueError(f"algo.actor.held_joints: {unknown} are not joints of the G1 (ceer_robots.g1.JOINT_NAMES)")
+    held_actions = list(joint_indices(held, "algo.actor.held_joints"))
     env_held = [JOINT_NAMES[int(i)] for i in getattr(env, "held_action_ids", ())]
     if any(j not in held for j in env_held):
         raise ValueError(f"task.held_joints holds {[j for j in env_held if j not in held]}, which the actor does "
@@ -429,7 +427,7 @@ def resolve_gait_prior(train_cfg: dict, env: CeerVectorEnv) -> dict:
                              "name and a bound > 0 (rad)")
         bound[JOINT_NAMES.index(joint)] = float(rad) / env.action_scale[JOINT_NAMES.index(joint)]
     actor["residual_bound"] = bound.tolist()
-    actor["held_actions"] = [JOINT_NAMES.index(j) for j in held]
+    actor["held_actions"] = held_actions
     actor["ignored_inputs"], start = [], 0
     for group in cfg["obs_groups"]["actor"]:
         actor["ignored_inputs"] += (start + env.joint_columns(group, actor["held_actions"])).tolist()

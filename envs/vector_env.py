@@ -26,7 +26,7 @@ from ceer_envs import mirror
 from ceer_envs.env_cfg import EnvCfg
 from ceer_envs.sim import BatchedSim
 from ceer_envs.terms import ObservationGroup, RewardManager, TerminationManager
-from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES, compile_g1
+from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES, compile_g1, joint_indices
 from ceer_robots.g1.model import STAND_KEY
 
 
@@ -73,11 +73,8 @@ class CeerVectorEnv(VectorEnv):
             self.cfg.action.scale_factor * JOINT_DRIVES[j].effort_limit_nm / JOINT_DRIVES[j].kp for j in JOINT_NAMES
         ])
         """rad of joint target per unit action. Shape: (num_actions,)"""
-        unknown = [j for j in self.cfg.action.held_joints if j not in JOINT_NAMES]
-        if unknown:
-            raise ValueError(f"action.held_joints: {unknown} are not joints of the G1; expected names of "
-                             f"ceer_robots.g1.JOINT_NAMES ({JOINT_NAMES[0]}, ...)")
-        self.held_action_ids = np.array([JOINT_NAMES.index(j) for j in self.cfg.action.held_joints], dtype=np.int64)
+        self.held_action_ids = np.array(joint_indices(self.cfg.action.held_joints, "action.held_joints"),
+                                        dtype=np.int64)
         """The actions replaced by 0 (``action.held_joints``). Shape: (num_held,)"""
 
         n = self.num_envs

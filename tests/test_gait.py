@@ -85,7 +85,7 @@ def test_the_stride_sweeps_each_stance_foot_from_front_to_back():
     amp = gait.stride_amplitudes_rad(np.array([[1.0, 0.2, 0.5], [-4.0, 0.0, 0.0]]), 0.48, 0.6)
     np.testing.assert_allclose(amp, [[math.asin(0.4), math.asin(0.08), 0.12], [-math.pi / 2, 0, 0]], atol=1e-12)
     per_rad = gait.stride_offsets_per_rad()
-    left_hip_pitch, left_ankle_pitch = JOINT_NAMES.index("left_hip_pitch_joint"), JOINT_NAMES.index("left_ankle_pitch_joint")
+    left_hip_pitch, left_ankle_pitch = (JOINT_NAMES.index(f"left_{j}_joint") for j in ("hip_pitch", "ankle_pitch"))
     assert per_rad[0, 0, left_hip_pitch] == 1.0 and per_rad[0, 0, left_ankle_pitch] == -1.0
     assert per_rad[2, 1, JOINT_NAMES.index("right_hip_yaw_joint")] == -1.0 and np.count_nonzero(per_rad) == 10
     off = gait.stride_offsets_rad(np.zeros(1), np.array([[1.0, 0.2, 0.5]]), 0.8, gait.GaitCfg(stride_leg_length_m=0.6))

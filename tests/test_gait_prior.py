@@ -7,9 +7,9 @@ import torch
 from tensordict import TensorDict
 
 from ceer_envs import mirror as mir
+from ceer_envs.command import root_motion_from_velocity
 from ceer_envs.mdp import gait
 from ceer_envs.tasks.walk import UPPER_BODY_JOINTS
-from ceer_envs.command import root_motion_from_velocity
 from ceer_rl.gait_prior import GaitPriorActor, swing_lift_of_clock
 from ceer_robots.g1 import JOINT_NAMES
 

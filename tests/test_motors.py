@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES, actuator_groups
+from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES, actuator_groups, joint_indices, unknown_joints
 from ceer_robots.motors import MOTOR_4010, MOTOR_5020, MOTOR_7520_14, MOTOR_7520_22, JointDrive, MotorSpec
 
 W = 2 * math.pi * 10  # 62.8319 rad/s
@@ -71,3 +71,11 @@ def test_actuator_groups_partition_joints():
     joined = [j for g in groups for j in g.joints]
     assert sorted(joined) == sorted(JOINT_NAMES) and len(joined) == 29
     assert {g.name for g in groups} == {"7520-14", "7520-22", "2x5020", "5020", "4010"}
+
+
+def test_joint_names_are_read_as_indices_and_unknown_ones_named_by_field():
+    assert joint_indices(("left_hip_pitch_joint", "right_knee_joint", "waist_yaw_joint"), "x") == (0, 9, 12)
+    assert joint_indices((), "x") == ()
+    assert unknown_joints(["left_knee", "left_knee_joint", "elbow"]) == ["left_knee", "elbow"]
+    with pytest.raises(ValueError, match=r"task.held_joints: \['left_elbow'\] are not joints of the G1; expected names"):
+        joint_indices(["left_knee_joint", "left_elbow"], "task.held_joints")

@@ -18,7 +18,7 @@ from ceer_envs.env_cfg import Component
 from ceer_envs.mdp import state
 from ceer_envs.mdp.tracking import FEET_BODIES, _ids, foot_contact_force_z
 from ceer_envs.mdp.velocity_command import velocity_command_of
-from ceer_robots.g1 import JOINT_NAMES
+from ceer_robots.g1 import joint_indices
 
 if TYPE_CHECKING:
     from ceer_envs.vector_env import CeerVectorEnv
@@ -60,10 +60,7 @@ class FeetContact(Component):
 
 @functools.cache
 def _joint_ids(names: tuple[str, ...]) -> np.ndarray:
-    unknown = [n for n in names if n not in JOINT_NAMES]
-    if unknown:
-        raise KeyError(f"{unknown} are not G1 joints; expected names of ceer_robots.g1.JOINT_NAMES")
-    return np.array([JOINT_NAMES.index(n) for n in names])
+    return np.array(joint_indices(names, "joints"))
 
 
 # ----------------------------------------------------------------------- rewards

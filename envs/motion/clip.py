@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ceer_envs.atomic import replacing
-from ceer_robots.g1 import JOINT_NAMES
+from ceer_robots.g1 import JOINT_NAMES, unknown_joints
 
 if TYPE_CHECKING:
     from ceer_envs.motion.kinematics import G1Kinematics
@@ -106,7 +106,7 @@ class MotionClip:
             if not np.isfinite(arr).all():
                 bad = np.argwhere(~np.isfinite(arr))[0]
                 raise MotionFormatError(where, key, f"finite values, got {arr[tuple(bad)]} at index {tuple(bad)}")
-        unknown = [n for n in self.joint_names if n not in JOINT_NAMES]
+        unknown = unknown_joints(self.joint_names)
         if unknown:
             raise MotionFormatError(where, "joint_names", f"G1 joint names, got unknown {unknown}")
         if len(set(self.joint_names)) != j:
@@ -193,7 +193,7 @@ def _from_qpos_file(path, fps, qpos, joint_names, data, kinematics) -> MotionCli
     if not np.isfinite(qpos).all():
         bad = np.argwhere(~np.isfinite(qpos))[0]
         raise MotionFormatError(path, "joint_pos", f"finite values, got {qpos[tuple(bad)]} at index {tuple(bad)}")
-    unknown = [n for n in joint_names if n not in JOINT_NAMES]
+    unknown = unknown_joints(joint_names)
     if unknown:
         raise MotionFormatError(path, "joint_names", f"G1 joint names, got unknown {unknown}")
     order = [joint_names.index(n) for n in JOINT_NAMES]

@@ -25,7 +25,7 @@ from ceer_envs.mdp import velocity_command as vcmd
 from ceer_envs.mdp.randomization import RandomizationCfg, make_randomization
 from ceer_envs.tasks.common import ObservationsCfg, PushCfg, RewardWeights, proprio_components, proprio_group
 from ceer_envs.terms import ObsTerm, Term, TerminationTerm, with_weights
-from ceer_robots.g1 import JOINT_NAMES, CollisionSet, G1Options
+from ceer_robots.g1 import CollisionSet, G1Options, joint_indices
 
 UPPER_BODY_JOINTS = (
     "waist_yaw_joint", "waist_roll_joint", "waist_pitch_joint",
@@ -93,10 +93,7 @@ class WalkTaskCfg:
         if not self.episode_length_s > 0:
             raise ValueError(f"task.episode_length_s: {self.episode_length_s}; expected a positive length (s)")
         self.held_joints = tuple(self.held_joints)
-        unknown = [j for j in self.held_joints if j not in JOINT_NAMES]
-        if unknown:
-            raise ValueError(f"task.held_joints: {unknown} are not joints of the G1; expected names of "
-                             "ceer_robots.g1.JOINT_NAMES")
+        joint_indices(self.held_joints, "task.held_joints")
         paid = [k for k in ("gait_contact", "gait_leg_pattern") if getattr(self.rewards, k) != 0.0]
         if paid and not self.observations.gait_clock_period_s:
             raise ValueError(f"task.rewards.{paid[0]}: {getattr(self.rewards, paid[0])} without a gait clock; the "

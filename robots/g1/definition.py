@@ -6,6 +6,7 @@ waist, left arm, right arm. Policies, motion files and the EE-root command all u
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from ceer_robots.motors import MOTOR_4010, MOTOR_5020, MOTOR_7520_14, MOTOR_7520_22, JointDrive
@@ -40,6 +41,22 @@ _DRIVE_BY_SUFFIX: dict[str, JointDrive] = {
     "wrist_pitch": JointDrive(MOTOR_4010),
     "wrist_yaw": JointDrive(MOTOR_4010),
 }
+
+
+def unknown_joints(names: Iterable[str]) -> list[str]:
+    """The names among ``names`` that are not G1 joints (``JOINT_NAMES``), in their order."""
+    return [n for n in names if n not in JOINT_NAMES]
+
+
+def joint_indices(names: Iterable[str], where: str) -> tuple[int, ...]:
+    """The ``JOINT_NAMES`` indices of ``names``; names that are not G1 joints are refused, naming
+    ``where`` (the config field or argument that gave them)."""
+    names = tuple(names)
+    unknown = unknown_joints(names)
+    if unknown:
+        raise ValueError(f"{where}: {unknown} are not joints of the G1; expected names of "
+                         f"ceer_robots.g1.JOINT_NAMES ({JOINT_NAMES[0]}, ...)")
+    return tuple(JOINT_NAMES.index(n) for n in names)
 
 
 def _suffix(joint: str) -> str:
