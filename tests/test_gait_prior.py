@@ -191,7 +191,9 @@ def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
     assert train["actor"]["class_name"] == "ceer_rl.gait_prior:GaitPriorActor"
     assert train["actor"]["gait_prior"] == {"swing_amplitude_rad": cfg.task.gait.swing_amplitude_rad,
                                             "stance_share": cfg.task.gait.stance_share,
-                                            "residual_bound_rad": {"left_knee_joint": 0.3, "right_knee_joint": 0.3},
+                                            "residual_bound_rad": {**{f"{s}_knee_joint": 0.3 for s in ("left", "right")},
+                                                                   **{f"{s}_{j}_joint": 0.2 for s in ("left", "right")
+                                                                      for j in ("hip_pitch", "ankle_pitch")}},
                                             "stride_leg_length_m": 0.6, "period_s": 0.8}
     env = make_env(cfg, num_envs=2, seed=0)
     resolved = resolve_gait_prior(train, env)
@@ -206,7 +208,7 @@ def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
     knees = [JOINT_NAMES.index("left_knee_joint"), JOINT_NAMES.index("right_knee_joint")]
     bound = np.array(resolved["actor"]["residual_bound"])
     np.testing.assert_allclose(bound[knees] * env.action_scale[knees], [0.3, 0.3], atol=1e-12)
-    assert np.count_nonzero(bound) == 2
+    assert np.count_nonzero(bound) == 6
     # it acts on the legs alone: the env drops the waist's and arms' actions, the actor's mean there is 0
     upper = [JOINT_NAMES.index(j) for j in UPPER_BODY_JOINTS]
     assert list(cfg.task.held_joints) == list(UPPER_BODY_JOINTS) and list(env.held_action_ids) == upper

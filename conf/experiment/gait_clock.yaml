@@ -32,13 +32,17 @@ algo:
     critic: [proprio, command_ee, privileged, gait_clock]
   actor:
     class_name: ceer_rl.gait_prior:GaitPriorActor
-    # While the command travels the MLP adds at most 0.3 rad to either knee (b tanh(x / b)): half the
-    # pattern's 0.6-rad lift at the swing's peak, so it cannot cancel the step. Without the bound the
-    # legs-only walker had cancelled it by iteration 900 and stood (2026-12-25-walker-legs-only.md).
+    # While the command travels the MLP adds at most 0.3 rad to either knee and 0.2 rad to the hip
+    # and ankle pitches (b tanh(x / b)): half the pattern's 0.6-rad knee lift at the swing's peak, and
+    # less than its hip and ankle offsets there (0.3) and the stride's at 1 m/s (0.41), so it shapes the
+    # step but cannot cancel it. Unbounded, the legs-only walker had cancelled it by iteration 900;
+    # with the knees alone bounded, the strided one stood by 1,000 on hips and ankles
+    # (2026-12-25-walker-legs-only.md, 2026-12-25-walker-stride.md).
     gait_prior:
       swing_amplitude_rad: '${task.gait.swing_amplitude_rad}'
       stance_share: '${task.gait.stance_share}'
-      residual_bound_rad: {left_knee_joint: 0.3, right_knee_joint: 0.3}
+      residual_bound_rad: {left_hip_pitch_joint: 0.2, left_knee_joint: 0.3, left_ankle_pitch_joint: 0.2,
+                           right_hip_pitch_joint: 0.2, right_knee_joint: 0.3, right_ankle_pitch_joint: 0.2}
       stride_leg_length_m: '${task.gait.stride_leg_length_m}'
       period_s: '${task.observations.gait_clock_period_s}'
     held_joints: '${task.held_joints}'
