@@ -82,7 +82,7 @@ def gait_report(policy: Path, commands: tuple[tuple[float, float, float], ...] =
     env = make_env(cfg, num_envs=n, seed=seed)
     env.reset(seed=seed)
     comp, feet = env.components[vcmd.VELOCITY_COMMAND], env.components[loco.FEET]
-    comp.velocity[:] = np.asarray(commands, dtype=float)
+    comp.hold(np.asarray(commands, dtype=float))
     comp.root_z_m[:] = comp.standing_command[2]
     comp.hands[:] = comp.standing_command[vcmd.HAND_COLUMNS]
     act = load_policy(ckpt, env, runner_cfg(cfg))

@@ -189,11 +189,11 @@ def test_the_adapter_resolves_the_prior_in_the_envs_action_units():
         cfg = compose("config", overrides=["experiment=gait_clock", "env.sim_threads=1"])
     train = runner_cfg(cfg)
     assert train["actor"]["class_name"] == "ceer_rl.gait_prior:GaitPriorActor"
+    bounds = {f"{s}_{j}_joint": 0.3 if j == "knee" else 0.2 for s in ("left", "right")
+              for j in ("hip_pitch", "knee", "ankle_pitch")}
     assert train["actor"]["gait_prior"] == {"swing_amplitude_rad": cfg.task.gait.swing_amplitude_rad,
                                             "stance_share": cfg.task.gait.stance_share,
-                                            "residual_bound_rad": {**{f"{s}_knee_joint": 0.3 for s in ("left", "right")},
-                                                                   **{f"{s}_{j}_joint": 0.2 for s in ("left", "right")
-                                                                      for j in ("hip_pitch", "ankle_pitch")}},
+                                            "residual_bound_rad": bounds,
                                             "stride_leg_length_m": 0.6, "period_s": 0.8}
     env = make_env(cfg, num_envs=2, seed=0)
     resolved = resolve_gait_prior(train, env)

@@ -77,5 +77,5 @@ def test_joint_names_are_read_as_indices_and_unknown_ones_named_by_field():
     assert joint_indices(("left_hip_pitch_joint", "right_knee_joint", "waist_yaw_joint"), "x") == (0, 9, 12)
     assert joint_indices((), "x") == ()
     assert unknown_joints(["left_knee", "left_knee_joint", "elbow"]) == ["left_knee", "elbow"]
-    with pytest.raises(ValueError, match=r"task.held_joints: \['left_elbow'\] are not joints of the G1; expected names"):
+    with pytest.raises(ValueError, match=r"task.held_joints: \['left_elbow'\] are not joints of the G1; expected"):
         joint_indices(["left_knee_joint", "left_elbow"], "task.held_joints")

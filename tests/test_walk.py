@@ -134,6 +134,26 @@ def test_commands_are_redrawn_on_their_timer():
     assert np.all(comp.velocity != before)
 
 
+def test_a_ramped_command_starts_still_and_moves_to_its_draw_at_the_ramp():
+    # 2 m/s^2 and 4 rad/s^2 at 0.02 s a step: 0.04 m/s and 0.08 rad/s a step towards the draw
+    env = make_vec_env(WALK, num_envs=4, seed=0, nthread=1,
+                       task={"command": {"ramp_m_s2": 2.0, "ramp_rad_s2": 4.0, "standing_share": 0.0,
+                                         "resample_s": [100.0, 100.0]}, "pushes": {"speed_m_s": 0.0}})
+    comp = env.components[vcmd.VELOCITY_COMMAND]
+    np.testing.assert_array_equal(comp.velocity, 0.0)  # an episode starts from a still command
+    target = np.array([[0.5, 0.0, -1.0], [-1.0, 0.3, 0.1], [0.02, -0.01, 0.0], [1.2, 0.2, 0.9]])
+    comp.target[:] = target
+    for k in range(1, 4):
+        env.step_inplace(np.zeros((4, 29), np.float32))
+        step = np.array([0.04, 0.04, 0.08]) * k
+        np.testing.assert_allclose(comp.velocity, np.clip(target, -step, step), atol=1e-12)
+    comp.hold(np.array([[0.3, 0.0, 0.0]] * 4))  # held: it stays
+    env.step_inplace(np.zeros((4, 29), np.float32))
+    np.testing.assert_allclose(comp.velocity, [[0.3, 0.0, 0.0]] * 4)
+    with pytest.raises(ValueError, match="task.command.ramp_m_s2: -1.0; expected >= 0"):
+        make_vec_env(WALK, num_envs=1, seed=0, nthread=1, task={"command": {"ramp_m_s2": -1.0}})
+
+
 def test_velocity_tracking_and_stepping_rewards():
     env = make_vec_env(WALK, num_envs=2, seed=0, nthread=1, task={"pushes": {"speed_m_s": 0.0}})
     comp, feet = env.components[vcmd.VELOCITY_COMMAND], env.components[loco.FEET]

@@ -18,6 +18,9 @@ task:
   # pelvis travels while it stands (and turns as it turns), the swing brings it forward again. In
   # place, the walker marched for 2,350 iterations without following a command.
   gait: {stride_leg_length_m: 0.6}
+  # The command moves to each new draw at 1 m/s^2 and 2 rad/s^2 and every episode starts still, so the
+  # stride grows from a step in place: at once, the bounded strided walker fell within 2 s of most draws.
+  command: {ramp_m_s2: 1.0, ramp_rad_s2: 2.0}
   # It acts on its 12 leg joints; the waist and arms stay at the default pose (their actions are
   # dropped by the env and their mean is 0 in the actor, so the gate's student env holds them too).
   # With all 29 in play the prior's run never met a command in 2,525 iterations.

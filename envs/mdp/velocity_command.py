@@ -48,6 +48,11 @@ class VelocityCommandCfg:
     """A draw whose speed (m/s) and turning rate (rad/s) are both below this stands still instead."""
     resample_s: tuple[float, float] = (4.0, 8.0)
     """A new command every U(low, high) seconds."""
+    ramp_m_s2: float = 0.0
+    """How fast the command's velocity moves to a new draw (m/s^2, vx and vy each; 0: at once). With
+    a ramp every episode starts from a still command, as a joystick's rate-limited command would."""
+    ramp_rad_s2: float = 0.0
+    """The same for the turning rate (rad/s^2; 0: at once)."""
     root_z_m: tuple[float, float] = (0.72, 0.79)
     """The commanded pelvis height (m; standing: 0.757)."""
     hand_offset_m: float = 0.3
@@ -65,7 +70,7 @@ class VelocityCommandCfg:
             raise ValueError(f"task.command.resample_s: {list(self.resample_s)}; expected positive seconds")
         if not 0.0 <= self.standing_share <= 1.0:
             raise ValueError(f"task.command.standing_share: {self.standing_share}; expected a share in [0, 1]")
-        for name in ("min_speed", "hand_offset_m", "hand_rotation_rad"):
+        for name in ("min_speed", "hand_offset_m", "hand_rotation_rad", "ramp_m_s2", "ramp_rad_s2"):
             if getattr(self, name) < 0:
                 raise ValueError(f"task.command.{name}: {getattr(self, name)}; expected >= 0")
         if self.root_z_m[0] <= 0:
@@ -75,18 +80,23 @@ class VelocityCommandCfg:
 class VelocityCommand(Component):
     """The walking command of every world (``velocity``: (N, 3) = vx, vy in the heading frame, m/s,
     and the turning rate, rad/s; ``root_z_m`` (N,) the pelvis height; ``hands`` (N, 12) the hands'
-    columns of the command) and the standing EE-root command the hands are drawn around."""
+    columns of the command) and the standing EE-root command the hands are drawn around.
+    ``target`` (N, 3) is the last draw, which ``velocity`` follows at the config's ramp (or takes at
+    once)."""
 
     def __init__(self, env: CeerVectorEnv, cfg: VelocityCommandCfg) -> None:
         self.cfg = cfg
         n = env.num_envs
         self.standing_command = standing_command(env.model, env.stand_qpos)
         self.velocity = np.zeros((n, 3))
+        self.target = np.zeros((n, 3))
+        self.ramps = np.array([cfg.ramp_m_s2, cfg.ramp_m_s2, cfg.ramp_rad_s2])
         self.root_z_m = np.full(n, self.standing_command[2])
         self.hands = np.tile(self.standing_command[HAND_COLUMNS], (n, 1))
         self.timer_s = np.zeros(n)
 
     def reset(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
+        self.velocity[ids] = 0.0
         self._draw(env, ids)
 
     def pre_physics(self, env: CeerVectorEnv) -> None:
@@ -94,10 +104,21 @@ class VelocityCommand(Component):
         due = np.flatnonzero(self.timer_s <= 0.0)
         if len(due):
             self._draw(env, due)
+        ramped = self.ramps > 0.0
+        if ramped.any():
+            step = self.ramps[ramped] * env.step_dt
+            self.velocity[:, ramped] += np.clip(self.target[:, ramped] - self.velocity[:, ramped], -step, step)
+
+    def hold(self, velocity: np.ndarray) -> None:
+        """Every world's command set to ``velocity`` (N, 3) now, and its draw too, so a ramp keeps it."""
+        self.velocity[:] = velocity
+        self.target[:] = velocity
 
     def _draw(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
         n, cfg = len(ids), self.cfg
-        self.velocity[ids] = draw_velocities(env.rng, n, cfg)
+        self.target[ids] = draw_velocities(env.rng, n, cfg)
+        instant = self.ramps == 0.0
+        self.velocity[np.ix_(ids, np.flatnonzero(instant))] = self.target[np.ix_(ids, np.flatnonzero(instant))]
         self.root_z_m[ids] = env.rng.uniform(*cfg.root_z_m, n)
         offsets = np.tile(np.r_[np.full(3, cfg.hand_offset_m), np.full(3, cfg.hand_rotation_rad)], 2)
         self.hands[ids] = self.standing_command[HAND_COLUMNS] + env.rng.uniform(-1.0, 1.0, (n, 12)) * offsets
