@@ -3,9 +3,11 @@ learnt residual (after PMTG: Iscen et al., "Policies Modulating Trajectory Gener
 
 The actor's mean action is ``MLP(obs) + prior``. The prior is, while the command travels, the
 swing pattern of ``ceer_envs.mdp.gait`` in action units: each foot's swing lift (a half sine over
-its swing, 0 in stance) times its leg's joint offsets at the peak of the swing, divided by the
-env's action scale. So an untrained walker already lifts its feet in the clock's rhythm, and the
-policy learns to balance and steer on top of a step rather than to find a step from a stance
+its swing, 0 in stance) times its leg's joint offsets at the peak of the swing, plus, with a
+stride, each foot's sweep under the hip at the velocity the command's arc gives
+(``ceer_envs.mdp.gait.stride_offsets_rad``), divided by the env's action scale. So an untrained
+walker already lifts its feet in the clock's rhythm and strides at the command, and the policy
+learns to balance and steer on top of a step rather than to find a step from a stance
 (docs/experiments/2026-12-24-gait-clock.md: on the clock's rewards alone it did not).
 
 Actions the env holds at 0 (``task.held_joints``: a walker that acts on its legs alone) have a
