@@ -2,7 +2,8 @@
 
 Each command (vx, vy in m/s in the heading frame, turning rate in rad/s) is held by one world of the
 walker's own task (``CEER/G1Walk-v0``) for ``seconds``, from the standing pose, without pushes,
-randomisation or observation noise, the hands and height at the standing command's. After the
+randomisation or observation noise, the hands and height at the standing command's (a walker
+whose task ramps its command, ``task.command.ramp_m_s2``, gets there at that ramp). After the
 first ``settle_s`` it reports the mean velocity and turning rate the pelvis reached, the shares of
 time in single support and in flight, the touchdowns per second per foot (a steady gait of period
 T has 1/T), the swinging feet's peak clearance, and whether and when it fell. A walker that leans

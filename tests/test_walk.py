@@ -147,9 +147,15 @@ def test_a_ramped_command_starts_still_and_moves_to_its_draw_at_the_ramp():
         env.step_inplace(np.zeros((4, 29), np.float32))
         step = np.array([0.04, 0.04, 0.08]) * k
         np.testing.assert_allclose(comp.velocity, np.clip(target, -step, step), atol=1e-12)
-    comp.hold(np.array([[0.3, 0.0, 0.0]] * 4))  # held: it stays
+    before = comp.velocity.copy()
+    comp.hold(np.zeros((4, 3)))  # held at 0: it ramps down, one step at a time
+    np.testing.assert_array_equal(comp.velocity, before)
     env.step_inplace(np.zeros((4, 29), np.float32))
-    np.testing.assert_allclose(comp.velocity, [[0.3, 0.0, 0.0]] * 4)
+    np.testing.assert_allclose(comp.velocity, before - np.clip(before, -0.04 * np.array([1, 1, 2]),
+                                                               0.04 * np.array([1, 1, 2])), atol=1e-12)
+    instant = make_vec_env(WALK, num_envs=1, seed=0, nthread=1).components[vcmd.VELOCITY_COMMAND]
+    instant.hold(np.array([[0.3, 0.1, -0.2]]))  # without a ramp: at once
+    np.testing.assert_array_equal(instant.velocity, [[0.3, 0.1, -0.2]])
     with pytest.raises(ValueError, match="task.command.ramp_m_s2: -1.0; expected >= 0"):
         make_vec_env(WALK, num_envs=1, seed=0, nthread=1, task={"command": {"ramp_m_s2": -1.0}})
 

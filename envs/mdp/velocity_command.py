@@ -110,9 +110,11 @@ class VelocityCommand(Component):
             self.velocity[:, ramped] += np.clip(self.target[:, ramped] - self.velocity[:, ramped], -step, step)
 
     def hold(self, velocity: np.ndarray) -> None:
-        """Every world's command set to ``velocity`` (N, 3) now, and its draw too, so a ramp keeps it."""
-        self.velocity[:] = velocity
+        """Every world's draw set to ``velocity`` (N, 3): the command moves to it at the config's ramp
+        (at once without one) and stays there until the next draw."""
         self.target[:] = velocity
+        instant = np.flatnonzero(self.ramps == 0.0)
+        self.velocity[:, instant] = self.target[:, instant]
 
     def _draw(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
         n, cfg = len(ids), self.cfg
