@@ -2,11 +2,12 @@
 # The walker with a gait clock (ceer_envs.mdp.gait) and its swing pattern built into the actor
 # (ceer_rl.gait_prior): the policy reads the clock's (sin, cos); while the command travels its
 # mean action is the clock's swing pattern (0.8-s cycles, each foot down for 60% of its cycle)
-# plus what the MLP adds, and it is paid for feet that keep the clock's contact schedule and legs
-# near the pattern. On the rewards alone, without the pattern in the actor, it stood for 755
-# iterations and did not step (docs/experiments/2026-12-24-gait-clock.md). It acts on its legs
-# alone and the MLP's part of the knees is bounded while it travels
-# (docs/experiments/2026-12-25-walker-legs-only.md). From scratch (the actor's input changes);
+# with a stride at the commanded velocity plus what the MLP adds, and it is paid for feet that
+# keep the clock's contact schedule and legs near the pattern. On the rewards alone, without the
+# pattern in the actor, it stood for 755 iterations and did not step
+# (docs/experiments/2026-12-24-gait-clock.md). It acts on its legs alone and the MLP's part of the
+# hip, knee and ankle pitches is bounded while it travels (docs/experiments/2026-12-25-walker-legs-only.md,
+# 2026-12-25-walker-stride.md). From scratch (the actor's input changes);
 # being trained (checkpoints/in_progress/walker), not yet the stage's default. It selects stage=walker.
 defaults:
   - override /stage: walker
