@@ -14,6 +14,8 @@ task:
     resample_s:
     - 4.0
     - 8.0
+    ramp_m_s2: 1.0
+    ramp_rad_s2: 2.0
     root_z_m:
     - 0.72
     - 0.79
@@ -73,6 +75,7 @@ task:
   gait:
     stance_share: 0.6
     swing_amplitude_rad: 0.3
+    stride_leg_length_m: 0.6
   episode_length_s: 20.0
   held_joints:
   - waist_yaw_joint
@@ -123,8 +126,14 @@ algo:
       swing_amplitude_rad: 0.3
       stance_share: 0.6
       residual_bound_rad:
+        left_hip_pitch_joint: 0.2
         left_knee_joint: 0.3
+        left_ankle_pitch_joint: 0.2
+        right_hip_pitch_joint: 0.2
         right_knee_joint: 0.3
+        right_ankle_pitch_joint: 0.2
+      stride_leg_length_m: 0.6
+      period_s: 0.8
     held_joints:
     - waist_yaw_joint
     - waist_roll_joint
@@ -169,9 +178,9 @@ env:
   sim_threads: 0
 seed: 0
 max_iterations: 6000
-run_name: legs_only_bounded
+run_name: stride_ramped
 resume: true
-run_dir: runs/walker/legs_only_bounded
+run_dir: runs/walker/stride_ramped
 resume_from: null
 init_from: null
 torch_threads: 1
