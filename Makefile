@@ -27,10 +27,12 @@ system-deps:
 	  else echo "note: missing Debian packages:$$missing (not root: install them to render videos)" >&2; fi; \
 	fi
 
-# the G1 model and the motion library (pinned G1 clips, retargeted human clips, the
-# procedural folders of motion_data/generated.yaml), cached in $$CEER_CACHE_DIR (default ~/.cache/ceer)
+# the G1 model, the walker's locomotion expert and the motion library (pinned G1 clips, retargeted
+# human clips, the procedural folders of motion_data/generated.yaml), cached in $$CEER_CACHE_DIR
+# (default ~/.cache/ceer)
 assets: install
 	$(VENV)/bin/ceer-assets fetch
+	$(VENV)/bin/ceer-assets fetch-expert
 	$(VENV)/bin/ceer-motions fetch
 	$(VENV)/bin/ceer-motions generate-all
 

@@ -338,7 +338,7 @@ def make_runner(env: CeerVectorEnv, train_cfg: dict, log_dir: Path | None,
             raise ValueError(f"algo.obs_groups.{policy_set}: {list(groups)} reads {leaked}, which this task keeps "
                              f"from its policy; expected some of {list(allowed)}")
     with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
-        runner = CeerRunner(RslVecEnv(env), resolve_gait_prior(resolve_unsensed_terms(train_cfg, env), env),
+        runner = CeerRunner(RslVecEnv(env), resolve_unsensed_terms(train_cfg, env),
                             log_dir=str(log_dir) if log_dir else None, device="cpu")
     if learner_threads is not None:
         runner.alg.update = _with_torch_threads(runner.alg.update, learner_threads or (os.cpu_count() or 1))
@@ -367,71 +367,6 @@ def resolve_unsensed_terms(train_cfg: dict, env: CeerVectorEnv) -> dict:
         raise ValueError(f"algo.actor.unsensed_terms: {unknown} are not terms of the groups the estimators "
                          f"rebuild ({', '.join(ESTIMATOR_INPUTS)}); expected some of {list(positions)}")
     actor["unsensed_index"] = [i for n in names for i in positions[n]]
-    return cfg
-
-
-def resolve_gait_prior(train_cfg: dict, env: CeerVectorEnv) -> dict:
-    """A copy of ``train_cfg`` whose gait-prior actor (``ceer_rl.gait_prior:GaitPriorActor``) gets,
-    from its ``gait_prior`` (``swing_amplitude_rad``, ``stance_share``: the task's ``task.gait``),
-    each foot's actions at the peak of its swing (``swing_action``) in ``env``'s action units and,
-    from ``gait_prior.residual_bound_rad`` ({joint: rad}), the bounds on the MLP's part while the
-    command travels (``residual_bound``, action units), from ``gait_prior.stride_leg_length_m`` (m,
-    ``task.gait``'s) and ``period_s`` (the clock's) the stride that carries the command's velocity
-    (``stride_action``: actions per radian of each stride amplitude), and from its ``held_joints`` (the walker's
-    ``task.held_joints``) the action indices whose mean it keeps at 0 (``held_actions``), so that
-    its graph holds them in any env (the gate plays it in the student's, which holds none), and the
-    columns of its input that read them (``ignored_inputs``).
-    An env holding joints the actor does not is refused: the actor's mean there would be whatever
-    training left."""
-    from ceer_envs.mdp.gait import stride_offsets_per_rad, swing_offsets_rad
-    from ceer_robots.g1 import JOINT_NAMES, joint_indices
-
-    cfg = copy.deepcopy(train_cfg)
-    actor = cfg.get("actor", {})
-    prior = actor.pop("gait_prior", None)
-    held = [str(j) for j in actor.pop("held_joints", None) or ()]
-    is_prior_actor = str(actor.get("class_name", "")).endswith("GaitPriorActor")
-    for key, given in (("gait_prior", prior is not None), ("held_joints", bool(held))):
-        if given and not is_prior_actor:
-            raise ValueError(f"algo.actor.{key} is for ceer_rl.gait_prior:GaitPriorActor; this actor is "
-                             f"{actor.get('class_name', 'MLPModel')}")
-    held_actions = list(joint_indices(held, "algo.actor.held_joints"))
-    env_held = [JOINT_NAMES[int(i)] for i in getattr(env, "held_action_ids", ())]
-    if any(j not in held for j in env_held):
-        raise ValueError(f"task.held_joints holds {[j for j in env_held if j not in held]}, which the actor does "
-                         f"not (algo.actor.held_joints: {held}): its mean there would be whatever training left "
-                         "once played in another env; use ceer_rl.gait_prior:GaitPriorActor with "
-                         "held_joints: ${task.held_joints}")
-    if prior is None:
-        if is_prior_actor:
-            raise ValueError("algo.actor: GaitPriorActor needs gait_prior: {swing_amplitude_rad, stance_share}")
-        return cfg
-    optional = {"residual_bound_rad", "stride_leg_length_m", "period_s"}
-    if not {"stance_share", "swing_amplitude_rad"} <= set(prior) <= {"stance_share", "swing_amplitude_rad", *optional}:
-        raise ValueError(f"algo.actor.gait_prior: {dict(prior)}; expected swing_amplitude_rad (rad) and "
-                         "stance_share (a share of the cycle), and optionally residual_bound_rad ({joint: rad}) "
-                         "and stride_leg_length_m (m) with period_s (the clock's, s)")
-    actor["swing_action"] = (swing_offsets_rad(float(prior["swing_amplitude_rad"])) / env.action_scale).tolist()
-    actor["stance_share"] = float(prior["stance_share"])
-    leg_length = float(prior.get("stride_leg_length_m", 0.0))
-    if leg_length:
-        if "period_s" not in prior:
-            raise ValueError("algo.actor.gait_prior.period_s: missing; a stride (stride_leg_length_m "
-                             f"{leg_length}) needs the clock's period (s): ${{task.observations.gait_clock_period_s}}")
-        actor["stride_action"] = (stride_offsets_per_rad() / env.action_scale).tolist()
-        actor["stride_leg_length_m"], actor["period_s"] = leg_length, float(prior["period_s"])
-    bound = np.zeros(len(JOINT_NAMES))
-    for joint, rad in dict(prior.get("residual_bound_rad") or {}).items():
-        if joint not in JOINT_NAMES or not float(rad) > 0.0:
-            raise ValueError(f"algo.actor.gait_prior.residual_bound_rad.{joint}: {rad}; expected a G1 joint's "
-                             "name and a bound > 0 (rad)")
-        bound[JOINT_NAMES.index(joint)] = float(rad) / env.action_scale[JOINT_NAMES.index(joint)]
-    actor["residual_bound"] = bound.tolist()
-    actor["held_actions"] = held_actions
-    actor["ignored_inputs"], start = [], 0
-    for group in cfg["obs_groups"]["actor"]:
-        actor["ignored_inputs"] += (start + env.joint_columns(group, actor["held_actions"])).tolist()
-        start += env.observations()[group].shape[1]
     return cfg
 
 

@@ -11,7 +11,8 @@ checkpoint the run was resumed from, whose curve and wall time come first.
 
 A student (``stage=student``) ships with its ONNX file (``ceer-export onnx``: ``OUT/policy.onnx``),
 without its optimizer state and with its labelling teacher without the estimators' copy, so that
-the folder stays within ``STUDENT_MAX_BYTES``; training from it starts a fresh optimizer.
+the folder stays within ``STUDENT_MAX_BYTES``; training from it starts a fresh optimizer. A walker
+(``stage=walker``) ships without its optimizer state too.
 ``--scorecard OUT/scorecard.json`` (``ceer-eval scorecard`` on the shipped folder, then ship again
 with it): the card gives its checks and links its video and plot.
 """
@@ -52,6 +53,8 @@ from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES
 PACKAGES = ("mujoco", "torch", "rsl-rl-lib", "gymnasium", "numpy", "hydra-core")
 CURVE_FIELDS = ("iteration", "wall_s", "env_steps", "mean_episode_length", "mean_reward")
 CARD_FIELDS = {"iterations": int, "train_wall_s": (int, float)}
+LEAN_STAGES = ("student", "walker")
+"""Stages shipped without their optimizer state (training from them starts a fresh one)."""
 STUDENT_MAX_BYTES = 10_000_000
 """A shipped student's folder at most (checkpoint, ONNX file, card)."""
 
@@ -270,11 +273,12 @@ def pooled_evaluation(results: list[dict]) -> dict | None:
                          for c in clips}}
 
 
-def _eval_row(name: str, r: dict) -> str:
+def _eval_row(name: str, r: dict, root: bool = False) -> str:
     lo, hi = r["fall_rate_ci95"]
-    return (f"| {name} | {r['episodes']:,} | {r['falls']} | {r['fall_rate']:.3f} ({lo:.3f}-{hi:.3f}) | "
-            f"{r['ee_pos_rmse_m']:.4f} | {r['ee_rot_err_rad']:.3f} | {r['ee_jerk_rms']:.4g} | "
-            f"{r['joint_rmse_rad']:.3f} | {r['ee_lost_rate']:.3f} |")
+    row = (f"| {name} | {r['episodes']:,} | {r['falls']} | {r['fall_rate']:.3f} ({lo:.3f}-{hi:.3f}) | "
+           f"{r['ee_pos_rmse_m']:.4f} | {r['ee_rot_err_rad']:.3f} | {r['ee_jerk_rms']:.4g} | "
+           f"{r['joint_rmse_rad']:.3f} | {r['ee_lost_rate']:.3f} |")
+    return row + (f" {r['root_disp_err_m']:.3f} | {r['root_yaw_err_rad']:.3f} |" if root else "")
 
 
 def card_markdown(card: dict) -> str:
@@ -308,14 +312,16 @@ def card_markdown(card: dict) -> str:
                   f"{card.get('folder_bytes', 0) / 1e6:.2f} MB (no optimizer state: training from it starts a "
                   "fresh one)."]
     if pooled:
+        root = pooled.get("root_frames", 0) > 0  # command files: the root against the command's (1 s)
         lines += ["", "## Evaluation", "", f"`{card['eval_command']}`, {pooled['evaluations']} runs pooled (every "
                   "frame of every episode; hands against their impedance targets; a fall: the pelvis height or "
                   "tilt left the reference's):", "",
                   "| clip | episodes | falls | fall rate (Wilson 95%) | EE position RMSE m | EE orientation error "
-                  "rad | EE jerk RMS m/s^3 | joint RMSE rad | hand lost rate |",
-                  "|---|---:|---:|---|---:|---:|---:|---:|---:|"]
-        lines += [_eval_row(c, r) for c, r in pooled["per_clip"].items()]
-        lines.append(_eval_row("**all**", pooled))
+                  "rad | EE jerk RMS m/s^3 | joint RMSE rad | hand lost rate |"
+                  + (" root displacement error m | root yaw error rad |" if root else ""),
+                  "|---|---:|---:|---|---:|---:|---:|---:|---:|" + ("---:|---:|" if root else "")]
+        lines += [_eval_row(c, r, root) for c, r in pooled["per_clip"].items()]
+        lines.append(_eval_row("**all**", pooled, root))
     if card.get("scorecard"):
         sc = card["scorecard"]
         lines += ["", "## Acceptance", "", f"`{sc['command']}` ({'all pass' if sc['passed'] else 'not all pass'}; "
@@ -359,8 +365,9 @@ def ship(run: Path, out: Path, evals: list[Path], parent_card: Path | None = Non
     if scorecard is not None:
         card["scorecard"] = read_scorecard(scorecard, out)
     student = cfg.stage.name == "student"
-    if student:
+    if cfg.stage.name in LEAN_STAGES:
         state = {k: v for k, v in state.items() if k != "optimizer_state_dict"}
+    if student:
         if "teacher_state_dict" in state:  # a save before the labelling teacher's state was trimmed
             state["teacher_state_dict"] = labelling_teacher_state(state["teacher_state_dict"])
     # every file is made in a staging folder beside ``out`` and moved in only when all of them are

@@ -14,8 +14,8 @@ as a label.
 
 :class:`EERootStudent` is an rsl-rl ``MLPModel`` (``class_name: "ceer_rl.student:EERootStudent"``)
 whose ``obs_groups`` set lists the student's inputs; the groups it estimates travel in the rollout
-storage as labels (:meth:`EERootStudent.estimator_losses`). Like ``ceer_rl.rsl_adapter``, this
-module reaches into rsl-rl; nothing else does.
+storage as labels (:meth:`EERootStudent.estimator_losses`). Like ``ceer_rl.rsl_adapter``,
+``ceer_rl.imitation`` and ``ceer_rl.walk_expert``, this module reaches into rsl-rl; nothing else does.
 """
 
 from __future__ import annotations
@@ -24,10 +24,11 @@ import copy
 
 import torch
 import torch.nn as nn
-from rsl_rl.algorithms import PPO
 from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP, EmpiricalNormalization
 from tensordict import TensorDict
+
+from ceer_rl.imitation import ImitationPPO
 
 TEACHER_GROUPS = ("ref_joints", "proprio", "privileged")
 """The teacher's input layout, in order."""
@@ -184,17 +185,10 @@ class EERootStudent(MLPModel):
                              f"{missing}, unexpected {list(result.unexpected_keys)}")
 
 
-class StudentPPO(PPO):
-    """Both stages of the student's training in one algorithm, switched by ``imitation``:
-
-    * ``imitation=True`` (stage 1): the student acts (its own rollouts, DAgger-style) and learns
-      the teacher's mean action on the states it visits, ``imitation_coef * |a - a_teacher|^2``,
-      plus ``estimator_coef`` times the estimator losses; the critic learns the returns meanwhile,
-      so that stage 2 starts with a critic of the student's own behaviour.
-    * ``imitation=False`` (stage 2): PPO, then one pass of the estimator losses over the same
-      minibatches, plus ``ppo_imitation_coef`` times the imitation loss (0: none), which keeps
-      the student near the teacher where the teacher's answer can be learnt while PPO finds its
-      own where it cannot (a kick the student senses late).
+class StudentPPO(ImitationPPO):
+    """Both stages of the student's training (``ceer_rl.imitation.ImitationPPO``, switched by
+    ``imitation``), with the estimator losses (``estimator_coef`` times them) in both: in stage 1
+    beside the imitation loss, in stage 2 in the pass after PPO.
 
     The teacher is a frozen copy of the student's policy as it was initialised from the teacher's
     checkpoint (:meth:`init_from_teacher`), fed the true groups; checkpoints keep it
@@ -202,18 +196,16 @@ class StudentPPO(PPO):
     resumed run labels with the same teacher.
     """
 
+    has_aux_loss = True
+
     def __init__(self, actor, critic, storage, imitation: bool = False, imitation_coef: float = 1.0,
                  estimator_coef: float = 1.0, ppo_imitation_coef: float = 0.0, **kwargs) -> None:
         if not isinstance(actor, EERootStudent):
             raise ValueError(f"StudentPPO: the actor is a {type(actor).__name__}; expected "
                              "ceer_rl.student:EERootStudent")
-        super().__init__(actor, critic, storage, **kwargs)
-        self.imitation = bool(imitation)
-        self.imitation_coef = float(imitation_coef)
+        super().__init__(actor, critic, storage, imitation=imitation, imitation_coef=imitation_coef,
+                         ppo_imitation_coef=ppo_imitation_coef, **kwargs)
         self.estimator_coef = float(estimator_coef)
-        self.ppo_imitation_coef = float(ppo_imitation_coef)
-        if self.ppo_imitation_coef < 0:
-            raise ValueError(f"algo.algorithm.ppo_imitation_coef: {ppo_imitation_coef}; expected >= 0")
         self.teacher = self._frozen_copy(self._raw_actor)
 
     @staticmethod
@@ -230,24 +222,12 @@ class StudentPPO(PPO):
         self._raw_critic.load_state_dict(state["critic_state_dict"])
         self.teacher = self._frozen_copy(self._raw_actor)
 
-    def update(self) -> dict[str, float]:
-        if self.imitation:
-            return self._imitation_update()
-        losses = super().update()  # clears only the storage's write cursor: the rollout is still there
-        losses.update(self._estimator_pass())
-        return losses
+    def _context(self, obs: TensorDict) -> dict[str, torch.Tensor]:
+        return self.actor.estimates(obs)  # once: for the action and for the estimator losses
 
-    def _estimator_losses(self, obs: TensorDict, estimates: dict[str, torch.Tensor] | None = None
-                          ) -> tuple[torch.Tensor, dict[str, float]]:
+    def _aux_loss(self, obs: TensorDict, estimates: dict[str, torch.Tensor]) -> tuple[torch.Tensor, dict[str, float]]:
         losses = self.actor.estimator_losses(obs, estimates)
-        return sum(losses.values()), {f"estimator_{g}": v.item() for g, v in losses.items()}
-
-    def _step(self, loss: torch.Tensor) -> None:
-        self.optimizer.zero_grad()
-        loss.backward()
-        nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
-        nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
-        self.optimizer.step()
+        return self.estimator_coef * sum(losses.values()), {f"estimator_{g}": v.item() for g, v in losses.items()}
 
     def _imitation_loss(self, obs: TensorDict, est: dict[str, torch.Tensor]) -> torch.Tensor:
         """Mean squared distance of the student's mean action (on its estimates ``est``) to the
@@ -255,47 +235,6 @@ class StudentPPO(PPO):
         with torch.no_grad():
             target = self.teacher.action_mean(self.teacher.true_teacher_input(obs))
         return torch.mean((self.actor.student_action_mean(obs, est) - target) ** 2)
-
-    def _mean(self, sums: dict[str, float], n: int) -> dict[str, float]:
-        return {k: v / max(n, 1) for k, v in sums.items()}
-
-    def _imitation_update(self) -> dict[str, float]:
-        sums: dict[str, float] = {}
-        n = 0
-        for batch in self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
-            obs = batch.observations
-            est = self.actor.estimates(obs)  # once: for the action and for the estimator losses
-            imitation = self._imitation_loss(obs, est)
-            estimator, parts = self._estimator_losses(obs, est)
-            value = (batch.returns - self.critic(obs)).pow(2).mean()
-            self._step(self.imitation_coef * imitation + self.estimator_coef * estimator
-                       + self.value_loss_coef * value)
-            for k, v in {"imitation": imitation.item(), "value": value.item(), **parts}.items():
-                sums[k] = sums.get(k, 0.0) + v
-            n += 1
-        obs = self.storage.observations.flatten(0, 1)
-        self.actor.update_normalization(obs)
-        self.critic.update_normalization(obs)
-        self.storage.clear()
-        return self._mean(sums, n)
-
-    def _estimator_pass(self) -> dict[str, float]:
-        sums: dict[str, float] = {}
-        n = 0
-        for batch in self.storage.mini_batch_generator(self.num_mini_batches, 1):
-            obs = batch.observations
-            est = self.actor.estimates(obs)
-            estimator, parts = self._estimator_losses(obs, est)
-            loss = self.estimator_coef * estimator
-            if self.ppo_imitation_coef > 0:
-                imitation = self._imitation_loss(obs, est)
-                loss = loss + self.ppo_imitation_coef * imitation
-                parts = {**parts, "imitation": imitation.item()}
-            self._step(loss)
-            for k, v in parts.items():
-                sums[k] = sums.get(k, 0.0) + v
-            n += 1
-        return self._mean(sums, n)
 
     def save(self) -> dict:
         return {**super().save(), "teacher_state_dict": labelling_teacher_state(self.teacher.state_dict())}

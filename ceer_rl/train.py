@@ -25,6 +25,7 @@ from omegaconf import DictConfig, OmegaConf
 from ceer_envs.atomic import write_text_atomic
 from ceer_envs.registry import task_spec
 from ceer_rl import schedule as sched
+from ceer_rl import walk_expert
 from ceer_rl.average import save_paths
 from ceer_rl.config import load_run_config, make_env, runner_cfg, task_of, to_dict
 from ceer_rl.rsl_adapter import (
@@ -75,6 +76,8 @@ def train(cfg: DictConfig) -> Path:
     if state is not None:
         start = resume(runner, state)
         print(f"[ceer-train] resumed from {ckpt} ({start} iterations done)", flush=True)
+        if walk_expert.names_expert(cfg.get("init_from")):  # experts are not kept in checkpoints
+            runner.alg.load(_init_state(cfg, env), None, True)
     elif (init := _init_state(cfg, env)) is not None:
         initialize(runner, init)
         print(f"[ceer-train] initialised from {cfg.init_from}", flush=True)
@@ -117,6 +120,8 @@ def _init_state(cfg: DictConfig, env) -> dict | None:
     ``init_from``: what a fresh run starts from and, at a Distillation-to-PPO switch, the critic."""
     if not cfg.get("init_from"):
         return None
+    if walk_expert.names_expert(cfg.init_from):  # a pretrained expert to imitate
+        return walk_expert.resolve_expert_init(str(cfg.init_from), env.action_scale)
     path = _init_path(cfg.init_from)
     return widened_to_env(cfg, load_checkpoint(path), path, env)
 

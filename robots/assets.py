@@ -63,6 +63,18 @@ G1_SOURCE = WheelSource(
     entry="g1.xml",
 )
 
+LOCO_EXPERT_SOURCE = WheelSource(
+    name="holosoma_inference-0.1.3-loco_g1",
+    requirement="holosoma-inference==0.1.3",
+    wheel_filename="holosoma_inference-0.1.3-py3-none-any.whl",
+    sha256="3c11fd4595bc82921d4c44f77357667828761548c1ce74782ea77937b2ab0ef7",
+    member_prefix="holosoma_inference/models/loco/g1_29dof/",
+    license_member=None,
+    entry="ppo_g1_29dof.onnx",
+)
+"""holosoma's pretrained G1 locomotion policies (ONNX; Apache-2.0, Amazon FAR): the expert the
+walker is distilled from (``ceer_rl.walk_expert``)."""
+
 
 def cache_dir() -> Path:
     """Root folder of the asset cache."""

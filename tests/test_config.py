@@ -50,10 +50,16 @@ def test_no_force_ablation_turns_the_forces_off():
     assert not env.components["forces"].enabled and not env.components["forces"].active.any()
 
 
+OWN_ALGORITHMS = {"student": "ceer_rl.student:StudentPPO", "ppo_student": "ceer_rl.student:StudentPPO",
+                  "walker": "ceer_rl.walk_expert:ExpertImitationPPO",
+                  "ppo_walker": "ceer_rl.walk_expert:ExpertImitationPPO"}
+"""Configs whose last phase's algorithm is not rsl-rl's PPO."""
+
+
 @pytest.mark.parametrize("group, option", GROUP_OPTIONS)
 def test_every_config_composes(group, option):
     # ablations and experiments are deltas of the tracking task's settings: on the teacher stage, but
-    # for an experiment that selects its own stage (experiment=gait_clock: the walker's)
+    # for an experiment that selects its own stage (none does now)
     global_delta = group in ("ablation", "experiment")
     own_stage = "override /stage" in (CONF / group / f"{option}.yaml").read_text()
     cfg = _compose([TRACK_STAGE, f"{group}={option}"] if global_delta and not own_stage else [f"{group}={option}"])
@@ -62,7 +68,7 @@ def test_every_config_composes(group, option):
     elif not global_delta:  # global deltas have no key of their own
         assert cfg[group] is not None
     algorithm = runner_cfg(cfg)["algorithm"]["class_name"]
-    assert algorithm == ("ceer_rl.student:StudentPPO" if option in ("student", "ppo_student") else "PPO")
+    assert algorithm == OWN_ALGORITHMS.get(option, "PPO")
     assert isinstance(task_of(cfg), TASKS[cfg.stage.task].settings)  # the typed settings of the stage's task
 
 

@@ -202,14 +202,17 @@ SHIPPED_STUDENT = Path(__file__).resolve().parents[1] / "checkpoints" / "student
 
 @pytest.fixture(scope="module")
 def walker_run(tmp_path_factory):
-    """A walker of one iteration (``ceer-train stage=walker``, tiny networks): its run folder."""
+    """A walker of one PPO iteration without the gait clock or the expert (``ceer-train stage=walker``
+    so changed, tiny networks): its run folder."""
     import subprocess
     import sys
 
     run = tmp_path_factory.mktemp("walker") / "run"
     train = [sys.executable, "-m", "ceer_rl.train", "stage=walker", f"run_dir={run}", "max_iterations=1",
              "env.num_envs=4", "env.sim_threads=1", "algo.num_steps_per_env=4", "algo.actor.hidden_dims=[16]",
-             "algo.critic.hidden_dims=[16]"]
+             "algo.critic.hidden_dims=[16]", "init_from=null", "schedule=[]", "task.loco_expert=false",
+             "task.observations.gait_clock_period_s=0", "algo.obs_groups.actor=[proprio,command_ee]",
+             "algo.obs_groups.critic=[proprio,command_ee,privileged]"]
     proc = subprocess.run(train, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     return run
@@ -329,12 +332,13 @@ def test_a_gated_scorecard_runs_the_walking_lines_through_the_gate(walker_run, t
 
 @pytest.fixture(scope="module")
 def clocked_walker_run(tmp_path_factory):
-    """A walker with the gait clock (``experiment=gait_clock``) of one iteration: its run folder."""
+    """A walker as ``stage=walker`` trains it (the gait clock, the expert's imitation) of one
+    iteration: its run folder."""
     import subprocess
     import sys
 
     run = tmp_path_factory.mktemp("clocked") / "run"
-    train = [sys.executable, "-m", "ceer_rl.train", "stage=walker", "experiment=gait_clock", f"run_dir={run}",
+    train = [sys.executable, "-m", "ceer_rl.train", "stage=walker", f"run_dir={run}", "ship.average_saves=1",
              "max_iterations=1", "env.num_envs=4", "env.sim_threads=1", "algo.num_steps_per_env=4",
              "algo.actor.hidden_dims=[16]", "algo.critic.hidden_dims=[16]"]
     proc = subprocess.run(train, capture_output=True, text=True, timeout=300)
@@ -371,7 +375,7 @@ def test_a_clocked_walker_runs_alone_through_the_gate_and_in_its_graph(clocked_w
 
     s_ckpt, s_cfg = load_tracking_run(student)
     cfg, walker_run = gate_runs(s_ckpt, s_cfg, run)
-    assert cfg.task.observations.gait_clock_period_s == 0.8 and not s_cfg.task.observations.get("gait_clock_period_s")
+    assert cfg.task.observations.gait_clock_period_s == 1.0 and not s_cfg.task.observations.get("gait_clock_period_s")
     clip = save_motion(standing_clip(np.full(100, 0.757), "stand"), tmp_path / "stand.npz")
     env = make_eval_env(cfg, [clip], "off", 3, 0)
     env.reset(seed=0)
@@ -381,7 +385,7 @@ def test_a_clocked_walker_runs_alone_through_the_gate_and_in_its_graph(clocked_w
     obs["command_ee"][:, 0] = [0.0, 0.1, 0.4]  # shares 0, 0.5, 1
     runtime = load_controller(s_ckpt, cfg, env, walker_run=walker_run)(obs)
     module, meta = gated_policy(student, run)
-    assert meta["inputs"]["gait_clock"] == [1, 2] and meta["gait_clock_period_s"] == 0.8
+    assert meta["inputs"]["gait_clock"] == [1, 2] and meta["gait_clock_period_s"] == 1.0
     with torch.no_grad():
         exported = module(*(torch.from_numpy(obs[k]).float() for k in ("proprio", "command_ee", "gait_clock")))
     np.testing.assert_allclose(exported.numpy(), runtime, atol=1e-5)
@@ -395,8 +399,8 @@ def test_a_clocked_walker_runs_alone_through_the_gate_and_in_its_graph(clocked_w
     assert out["max_abs_diff"] <= 1e-5
     assert [i.name for i in onnx.load(str(tmp_path / "gated.onnx")).graph.input] == ["proprio", "command_ee",
                                                                                      "gait_clock"]
-    assert read_metadata(tmp_path / "gated.onnx")["gait_clock_period_s"] == 0.8
-    assert StudentContract.read(tmp_path / "gated.onnx").gait_clock_period_s == 0.8
+    assert read_metadata(tmp_path / "gated.onnx")["gait_clock_period_s"] == 1.0
+    assert StudentContract.read(tmp_path / "gated.onnx").gait_clock_period_s == 1.0
     result = sim2sim(tmp_path / "gated.onnx", commands=[forward], pushes="off", episodes=1)
     assert result["episodes"] == 1 and "root_disp_err_m" in result
     # a contract whose clock input and period disagree is refused, naming both
@@ -469,3 +473,32 @@ def test_the_joint_columns_of_a_group_are_each_history_steps_values():
     assert env.joint_columns("command_ee", [12]).size == 0  # no per-joint term there
     with pytest.raises(ValueError, match="no observation group 'props'"):
         env.joint_columns("props", [0])
+
+
+def test_a_shipped_walker_has_no_optimizer_and_plays(clocked_walker_run, tmp_path):
+    """``python -m ceer_rl.ship`` of a walker run: no optimizer state (nor the expert, which no
+    checkpoint keeps), a card, and the folder plays as the run did."""
+    from ceer_envs.atomic import write_json_atomic
+    from ceer_rl.eval import evaluate_tracking
+    from ceer_rl.gait_report import gait_report
+    from ceer_rl.rsl_adapter import load_checkpoint
+    from ceer_rl.ship import ship
+
+    forward = _command_file(tmp_path / "forward.csv", 0.3)
+    # (the shipped student's: it stands through the file, so it has root frames; the card pools any results)
+    result = evaluate_tracking(SHIPPED_STUDENT, commands=[forward], pushes="off", episodes=1, num_envs=1)
+    assert result["root_frames"] > 0
+    write_json_atomic(tmp_path / "results.json", result)
+    out = tmp_path / "walker"
+    card = ship(clocked_walker_run, out, [tmp_path / "results.json"])
+    # a command file's evaluation: the card's table gives the root against the command's too
+    text = (out / "CARD.md").read_text()
+    assert "root displacement error m | root yaw error rad |" in text
+    assert f"{result['root_disp_err_m']:.3f} | {result['root_yaw_err_rad']:.3f} |" in text
+    state = load_checkpoint(out / "model.pt")
+    assert "optimizer_state_dict" not in state and "teacher_state_dict" not in state
+    assert {"actor_state_dict", "critic_state_dict"} <= set(state)
+    assert card["stage"] == "walker" and (out / "CARD.md").is_file() and (out / "config.yaml").is_file()
+    assert "ceer-train stage=walker" in card["reproduce"]
+    result = gait_report(out, ((0.3, 0.0, 0.0),), seconds=0.6, settle_s=0.2)
+    assert result["commands"][0]["command"] == [0.3, 0.0, 0.0]

@@ -1,8 +1,13 @@
 # @package _global_
-# Stage "walker": walk and turn from scratch on CEER/G1Walk-v0, in the student's format (the
-# policy reads proprio and the EE-root command, whose root part is the commanded velocity's arc
-# over 1 s; the critic also reads the privileged state). The gait the tracking teacher does not
-# learn from its clips (docs/experiments/2026-12-23-leg-feedback.md and the studies before it).
+# Stage "walker": walk and turn on CEER/G1Walk-v0 in the student's format (the actor reads proprio,
+# the EE-root command, whose root part is the commanded velocity's arc over 1 s, and the gait clock;
+# the critic also reads the privileged state): the gait the tracking teacher does not learn from its
+# clips. It learns from holosoma's pretrained G1 locomotion policy (ceer_rl.walk_expert; fetched from
+# its pinned wheel, never committed): the expert's actions on its own rollouts (DAgger), its critic
+# learning the task's returns meanwhile; shipped as the mean of the last four saves. PPO on the task's
+# rewards after it turned the gait into a shuffle within 200 iterations, and every walker trained
+# here by PPO from scratch had fallen or stood (docs/experiments/2026-12-25-walker-expert.md,
+# 2026-12-24-walker-from-scratch.md to 2026-12-25-walker-stride.md).
 defaults:
   - override /task: g1_walk
   - override /algo: ppo_walker
@@ -10,31 +15,20 @@ defaults:
 stage:
   name: walker
   task: CEER/G1Walk-v0
+init_from: expert:holosoma_g1_loco
 run_name: seed${seed}
-max_iterations: 6000
-
-# The commands widen as it learns: the config's ranges (task.command, the task's defaults: vx in
-# [-1.6, 1.2] m/s, turning in [-1.2, 1.2] rad/s) are the last phase's. It first learns to stand
-# through the kicks on the legged-gym tracking weights (1, 1); from 2,200 the task's (3, 1.5) pay
-# travelling enough to risk a step; from 2,850 no entropy bonus (ppo_walker's 0: at 0.005 the
-# noise of the arms, which nothing pays, had grown from 0.5 to 0.8 and spun the pelvis at 1.35
-# rad/s against 0.6 without noise). docs/experiments/2026-12-24-walker-from-scratch.md.
+max_iterations: 400
+ship:
+  average_saves: 4   # the shipped file: the mean of saves 325, 350, 375 and 399
+  every: 25
+task:
+  loco_expert: true                         # the expert's input, group loco_expert
+  observations: {gait_clock_period_s: 1.0}  # the expert's gait period
+  # the expert's command ranges (holosoma's metadata: vx, vy and the turning rate in [-1, 1]), reached
+  # at 1 m/s^2 and 2 rad/s^2 from a still start
+  command: {lin_vel_x_m_s: [-1.0, 1.0], lin_vel_y_m_s: [-0.5, 0.5], yaw_rate_rad_s: [-1.0, 1.0],
+            ramp_m_s2: 1.0, ramp_rad_s2: 2.0}
 schedule:
-  - start: 0
+  - start: 0     # the expert's actions on the walker's own rollouts (DAgger); the critic learns the returns
     set:
-      task: {command: {lin_vel_x_m_s: [-0.5, 1.0], yaw_rate_rad_s: [-1.0, 1.0]},
-             rewards: {lin_vel: 1.0, yaw_rate: 1.0}}
-      algo: {algorithm: {entropy_coef: 0.005}}
-  - start: 2000
-    set:
-      task: {command: {lin_vel_x_m_s: [-1.0, 1.2]}, rewards: {lin_vel: 1.0, yaw_rate: 1.0}}
-      algo: {algorithm: {entropy_coef: 0.005}}
-  - start: 2200
-    set:
-      task: {command: {lin_vel_x_m_s: [-1.0, 1.2]}}
-      algo: {algorithm: {entropy_coef: 0.005}}
-  - start: 2850
-    set:
-      task: {command: {lin_vel_x_m_s: [-1.0, 1.2]}}
-  - start: 3500
-    set: {}
+      algo: {algorithm: {imitation: true, learning_rate: 5.0e-4}}

@@ -91,6 +91,8 @@ class VelocityCommand(Component):
         self.velocity = np.zeros((n, 3))
         self.target = np.zeros((n, 3))
         self.ramps = np.array([cfg.ramp_m_s2, cfg.ramp_m_s2, cfg.ramp_rad_s2])
+        self.instant_axes = np.flatnonzero(self.ramps == 0.0)  # the axes that take each draw at once
+        self.ramped_axes = np.flatnonzero(self.ramps > 0.0)
         self.root_z_m = np.full(n, self.standing_command[2])
         self.hands = np.tile(self.standing_command[HAND_COLUMNS], (n, 1))
         self.timer_s = np.zeros(n)
@@ -104,8 +106,8 @@ class VelocityCommand(Component):
         due = np.flatnonzero(self.timer_s <= 0.0)
         if len(due):
             self._draw(env, due)
-        ramped = self.ramps > 0.0
-        if ramped.any():
+        ramped = self.ramped_axes
+        if len(ramped):
             step = self.ramps[ramped] * env.step_dt
             self.velocity[:, ramped] += np.clip(self.target[:, ramped] - self.velocity[:, ramped], -step, step)
 
@@ -113,14 +115,13 @@ class VelocityCommand(Component):
         """Every world's draw set to ``velocity`` (N, 3): the command moves to it at the config's ramp
         (at once without one) and stays there until the next draw."""
         self.target[:] = velocity
-        instant = np.flatnonzero(self.ramps == 0.0)
-        self.velocity[:, instant] = self.target[:, instant]
+        self.velocity[:, self.instant_axes] = self.target[:, self.instant_axes]
 
     def _draw(self, env: CeerVectorEnv, ids: np.ndarray) -> None:
         n, cfg = len(ids), self.cfg
         self.target[ids] = draw_velocities(env.rng, n, cfg)
-        instant = self.ramps == 0.0
-        self.velocity[np.ix_(ids, np.flatnonzero(instant))] = self.target[np.ix_(ids, np.flatnonzero(instant))]
+        at_once = np.ix_(ids, self.instant_axes)
+        self.velocity[at_once] = self.target[at_once]
         self.root_z_m[ids] = env.rng.uniform(*cfg.root_z_m, n)
         offsets = np.tile(np.r_[np.full(3, cfg.hand_offset_m), np.full(3, cfg.hand_rotation_rad)], 2)
         self.hands[ids] = self.standing_command[HAND_COLUMNS] + env.rng.uniform(-1.0, 1.0, (n, 12)) * offsets

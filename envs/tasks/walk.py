@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 from ceer_envs import mirror as mir
 from ceer_envs.env_cfg import ActionCfg, EnvCfg, IntervalEvent
-from ceer_envs.mdp import events, gait
+from ceer_envs.mdp import events, gait, loco_expert
 from ceer_envs.mdp import locomotion as loco
 from ceer_envs.mdp import observations as obs
 from ceer_envs.mdp import rewards as rew
@@ -65,8 +65,6 @@ class WalkRewardsCfg(RewardWeights):
     gait_contact: float = 0.0
     """Paid per foot whose contact matches the gait clock's schedule while the command travels
     (``task.gait``; 0 without the clock)."""
-    gait_leg_pattern: float = 0.0
-    """Paid for the legs following the clock's swing pattern while the command travels."""
     alive: float = 2.0
     """Paid per second alive: above the regularisers' cost of a clumsy start, so that living pays."""
     termination: float = -200.0
@@ -85,18 +83,24 @@ class WalkTaskCfg:
     """The schedule the gait rewards pay for (``ceer_envs.mdp.gait``), on the clock of
     ``observations.gait_clock_period_s``."""
     episode_length_s: float = 20.0
+    loco_expert: bool = False
+    """Observe the group ``loco_expert``: the input of the pretrained locomotion expert the walker
+    learns from (``ceer_envs.mdp.loco_expert``), on the gait clock (``observations.gait_clock_period_s``)."""
     held_joints: tuple[str, ...] = ()
-    """Joints held at the default pose whatever the policy outputs (``ActionCfg.held_joints``): the
-    walker of ``experiment=gait_clock`` acts on its 12 leg joints and holds ``UPPER_BODY_JOINTS``."""
+    """Joints held at the default pose whatever the policy outputs (``ActionCfg.held_joints``; e.g.
+    ``UPPER_BODY_JOINTS`` for a walker that acts on its 12 leg joints). A policy trained so moves them
+    when played in an env that does not hold them."""
 
     def __post_init__(self) -> None:
         if not self.episode_length_s > 0:
             raise ValueError(f"task.episode_length_s: {self.episode_length_s}; expected a positive length (s)")
         self.held_joints = tuple(self.held_joints)
         joint_indices(self.held_joints, "task.held_joints")
-        paid = [k for k in ("gait_contact", "gait_leg_pattern") if getattr(self.rewards, k) != 0.0]
-        if paid and not self.observations.gait_clock_period_s:
-            raise ValueError(f"task.rewards.{paid[0]}: {getattr(self.rewards, paid[0])} without a gait clock; the "
+        if self.loco_expert and not self.observations.gait_clock_period_s:
+            raise ValueError("task.loco_expert: true without a gait clock; the expert's phases run on it "
+                             "(task.observations.gait_clock_period_s: a period in s; holosoma's expert: 1.0)")
+        if self.rewards.gait_contact != 0.0 and not self.observations.gait_clock_period_s:
+            raise ValueError(f"task.rewards.gait_contact: {self.rewards.gait_contact} without a gait clock; the "
                              "gait rewards follow a clock the policy must read (task.observations.gait_clock_period_s: "
                              "a period in s)")
 
@@ -135,7 +139,6 @@ def make_walk_cfg(cfg: WalkTaskCfg | None = None) -> EnvCfg:
         "undesired_contacts": Term(trk.undesired_contacts, weight=-1.0),
         "gait_contact": Term(gait.gait_contact_match, weight=0.0,
                              params={"period_s": clock_s, "stance_share": cfg.gait.stance_share}),
-        "gait_leg_pattern": Term(gait.gait_leg_pattern_exp, weight=0.0, params={"period_s": clock_s, "cfg": cfg.gait}),
         "alive": Term(rew.alive, weight=2.0),
         "termination": Term(rew.terminated, weight=-200.0),
     }
@@ -158,6 +161,8 @@ def make_walk_cfg(cfg: WalkTaskCfg | None = None) -> EnvCfg:
     observations = {"proprio": proprio_group(cfg.observations),
                     "command_ee": {"command_ee": ObsTerm(vcmd.command_ee, mirror=mir.ee_root_command)},
                     "privileged": privileged, **gait.clock_groups(clock_s)}
+    if cfg.loco_expert:
+        observations.update(loco_expert.expert_group(clock_s))
     return EnvCfg(
         observations=observations,
         rewards=rewards,

@@ -1,14 +1,14 @@
 task:
   command:
     lin_vel_x_m_s:
-    - -1.6
-    - 1.2
+    - -1.0
+    - 1.0
     lin_vel_y_m_s:
-    - -0.4
-    - 0.4
+    - -0.5
+    - 0.5
     yaw_rate_rad_s:
-    - -1.2
-    - 1.2
+    - -1.0
+    - 1.0
     standing_share: 0.15
     min_speed: 0.1
     resample_s:
@@ -46,8 +46,7 @@ task:
     torque: -1.0e-05
     joint_limit: -5.0
     undesired_contacts: -1.0
-    gait_contact: 1.0
-    gait_leg_pattern: 0.5
+    gait_contact: 0.0
     alive: 2.0
     termination: -200.0
   randomization:
@@ -71,30 +70,12 @@ task:
     action_history: 2
     imu_history: 25
     noise: true
-    gait_clock_period_s: 0.8
+    gait_clock_period_s: 1.0
   gait:
     stance_share: 0.6
-    swing_amplitude_rad: 0.3
-    stride_leg_length_m: 0.6
   episode_length_s: 20.0
-  held_joints:
-  - waist_yaw_joint
-  - waist_roll_joint
-  - waist_pitch_joint
-  - left_shoulder_pitch_joint
-  - left_shoulder_roll_joint
-  - left_shoulder_yaw_joint
-  - left_elbow_joint
-  - left_wrist_roll_joint
-  - left_wrist_pitch_joint
-  - left_wrist_yaw_joint
-  - right_shoulder_pitch_joint
-  - right_shoulder_roll_joint
-  - right_shoulder_yaw_joint
-  - right_elbow_joint
-  - right_wrist_roll_joint
-  - right_wrist_pitch_joint
-  - right_wrist_yaw_joint
+  loco_expert: true
+  held_joints: []
 algo:
   num_steps_per_env: 24
   save_interval: 25
@@ -111,7 +92,7 @@ algo:
     - privileged
     - gait_clock
   actor:
-    class_name: ceer_rl.gait_prior:GaitPriorActor
+    class_name: MLPModel
     hidden_dims:
     - 512
     - 256
@@ -120,38 +101,8 @@ algo:
     obs_normalization: true
     distribution_cfg:
       class_name: GaussianDistribution
-      init_std: 0.5
+      init_std: 0.2
       std_type: scalar
-    gait_prior:
-      swing_amplitude_rad: 0.3
-      stance_share: 0.6
-      residual_bound_rad:
-        left_hip_pitch_joint: 0.2
-        left_knee_joint: 0.3
-        left_ankle_pitch_joint: 0.2
-        right_hip_pitch_joint: 0.2
-        right_knee_joint: 0.3
-        right_ankle_pitch_joint: 0.2
-      stride_leg_length_m: 0.6
-      period_s: 0.8
-    held_joints:
-    - waist_yaw_joint
-    - waist_roll_joint
-    - waist_pitch_joint
-    - left_shoulder_pitch_joint
-    - left_shoulder_roll_joint
-    - left_shoulder_yaw_joint
-    - left_elbow_joint
-    - left_wrist_roll_joint
-    - left_wrist_pitch_joint
-    - left_wrist_yaw_joint
-    - right_shoulder_pitch_joint
-    - right_shoulder_roll_joint
-    - right_shoulder_yaw_joint
-    - right_elbow_joint
-    - right_wrist_roll_joint
-    - right_wrist_pitch_joint
-    - right_wrist_yaw_joint
   critic:
     class_name: MLPModel
     hidden_dims:
@@ -161,7 +112,7 @@ algo:
     activation: elu
     obs_normalization: true
   algorithm:
-    class_name: PPO
+    class_name: ceer_rl.walk_expert:ExpertImitationPPO
     num_learning_epochs: 5
     num_mini_batches: 4
     clip_param: 0.2
@@ -169,59 +120,36 @@ algo:
     lam: 0.95
     value_loss_coef: 1.0
     entropy_coef: 0.0
-    learning_rate: 0.001
+    learning_rate: 5.0e-05
     max_grad_norm: 1.0
     schedule: adaptive
     desired_kl: 0.01
+    imitation: false
+    imitation_coef: 1.0
+    ppo_imitation_coef: 0.0
 env:
   num_envs: 256
   sim_threads: 0
 seed: 0
-max_iterations: 6000
-run_name: stride_ramped
+max_iterations: 400
+run_name: seed0
 resume: true
-run_dir: runs/walker/stride_ramped
+run_dir: runs/walker/seed0
 resume_from: null
-init_from: null
+init_from: expert:holosoma_g1_loco
 torch_threads: 1
 learner_threads: 0
 symmetry: false
 schedule:
 - start: 0
   set:
-    task:
-      command:
-        lin_vel_x_m_s:
-        - -0.5
-        - 1.0
-        yaw_rate_rad_s:
-        - -1.0
-        - 1.0
     algo:
       algorithm:
-        entropy_coef: 0.005
-- start: 1500
-  set:
-    task:
-      command:
-        lin_vel_x_m_s:
-        - -1.0
-        - 1.2
-    algo:
-      algorithm:
-        entropy_coef: 0.005
-- start: 2500
-  set:
-    task:
-      command:
-        lin_vel_x_m_s:
-        - -1.0
-        - 1.2
-- start: 3500
-  set: {}
+        imitation: true
+        learning_rate: 0.0005
 ship:
-  average_saves: 1
-  every: 50
+  average_saves: 4
+  every: 25
 stage:
   name: walker
   task: CEER/G1Walk-v0
