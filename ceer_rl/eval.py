@@ -454,9 +454,10 @@ def main(argv: list[str] | None = None) -> int:
     g = sub.add_parser("gait", help="a walker's gait on held commands: speed reached, single support, cadence, "
                                     "foot clearance, falls")
     g.add_argument("--policy", type=Path, required=True, help="a walker run (stage=walker) or checkpoint")
-    g.add_argument("--commands", nargs="+", default=None, metavar="VX,VY,YAW_RATE",
+    g.add_argument("--commands", nargs="+", action="extend", default=None, metavar="VX,VY,YAW_RATE",
                    help="commands held, one world each (m/s, m/s, rad/s; default: standing, forward 0.5 and 1, "
-                        "backward 0.5, left 0.3, turning +-0.8)")
+                        "backward 0.5, left 0.3, turning +-0.8); one that starts with a minus as "
+                        "--commands=-0.5,0,0 (repeatable)")
     g.add_argument("--seconds", type=float, default=6.0, help="each command is held this long")
     g.add_argument("--settle-s", type=float, default=1.0, help="not counted from the start")
     g.add_argument("--seed", type=int, default=0)

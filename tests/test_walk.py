@@ -1,5 +1,6 @@
 """The walking task ``CEER/G1Walk-v0``: velocity commands as EE-root commands, the stepping terms."""
 
+import json
 import math
 from pathlib import Path
 
@@ -426,9 +427,11 @@ def test_the_gait_report_holds_each_command(walker_run, tmp_path):
         parse_command("0.5,0")
     with pytest.raises(ValueError, match=r"expected a walker"):
         gait_report(SHIPPED_STUDENT, seconds=1.0, settle_s=0.1)
-    assert eval_main(["gait", "--policy", str(walker_run), "--commands", "0.3,0,0", "--seconds", "1",
-                      "--settle-s", "0.2", "--out", str(tmp_path)]) == 0
-    assert (tmp_path / "gait.json").is_file()
+    # a command that starts with a minus goes as --commands=..., and repeated ones add up
+    assert eval_main(["gait", "--policy", str(walker_run), "--commands", "0.3,0,0", "--commands=-0.3,0,0",
+                      "--seconds", "1", "--settle-s", "0.2", "--out", str(tmp_path)]) == 0
+    written = json.loads((tmp_path / "gait.json").read_text())
+    assert [r["command"] for r in written["commands"]] == [[0.3, 0.0, 0.0], [-0.3, 0.0, 0.0]]
     assert eval_main(["gait", "--policy", str(walker_run), "--commands", "fast"]) == 1
 
 

@@ -50,7 +50,7 @@ def test_the_group_is_the_experts_input_in_its_order_and_units():
     env = _walk_env()
     env.reset(seed=0)
     comp = vcmd.velocity_command_of(env)
-    comp.hold(np.array([[0.6, -0.2, 0.3], [0.0, 0.0, 0.0], [-0.4, 0.1, -0.5]]))
+    comp.hold(np.array([[0.6, -0.2, 0.3], [0.0, 0.0, 0.0], [-1.6, 0.1, 1.4]]))
     rng = np.random.default_rng(1)
     for _ in range(3):
         env.step_inplace(rng.uniform(-0.5, 0.5, (3, 29)))
@@ -65,8 +65,11 @@ def test_the_group_is_the_experts_input_in_its_order_and_units():
     q_rel = state.joint_pos(env) - env.default_joint_pos
     np.testing.assert_allclose(o[:, cols["dof_pos"]], q_rel, rtol=1e-6, atol=1e-7)
     np.testing.assert_allclose(o[:, cols["dof_vel"]], 0.05 * state.joint_vel(env), rtol=1e-6, atol=1e-7)
-    np.testing.assert_allclose(o[:, cols["command_lin_vel"]], comp.velocity[:, :2], rtol=1e-6)
-    np.testing.assert_allclose(o[:, cols["command_ang_vel"]], comp.velocity[:, 2:], rtol=1e-6)
+    # the command as it drives the env, clipped to the expert's range (the third world's -1.6 and 1.4)
+    assert comp.velocity[2, 0] < -1.0 and comp.velocity[2, 2] > 1.0
+    np.testing.assert_allclose(o[:, cols["command_lin_vel"]], np.clip(comp.velocity[:, :2], -1, 1), rtol=1e-6)
+    np.testing.assert_allclose(o[:, cols["command_ang_vel"]], np.clip(comp.velocity[:, 2:], -1, 1), rtol=1e-6)
+    np.testing.assert_allclose(o[2, cols["command_lin_vel"]], [-1.0, comp.velocity[2, 1]], rtol=1e-6)
     t = env.episode_length * env.step_dt
     phase = lx.expert_phase(t, 1.0, comp.velocity)
     np.testing.assert_allclose(o[:, cols["sin_phase"]], np.sin(phase), atol=1e-6)

@@ -9,7 +9,9 @@ input, 100 numbers, its terms in the alphabetical order it concatenates them:
   ``EXPERT_ACTION_SCALE_RAD``), ``env.action_scale * a / 0.25``;
 * ``base_ang_vel`` (3): the pelvis's angular velocity in its frame, times 0.25;
 * ``command_ang_vel`` (1), ``command_lin_vel`` (2): the walking command's turning rate (rad/s)
-  and (vx, vy) in the heading frame (m/s), as the command drives the env now (ramped);
+  and (vx, vy) in the heading frame (m/s), as the command drives the env now (ramped), each
+  clipped to the range the expert was trained on (``EXPERT_COMMAND_LIMIT``): beyond it, the label
+  is the expert's gait at its limit, not an extrapolation of its network;
 * ``cos_phase``, ``sin_phase`` (2 each): each foot's gait phase (left, right) in [-pi, pi): the
   left foot's is 2 pi times the env's gait clock (``ceer_envs.mdp.gait``, period
   ``gait_clock_period_s``), the right's half a cycle on, both pi while the command is still;
@@ -38,6 +40,9 @@ if TYPE_CHECKING:
 LOCO_EXPERT = "loco_expert"
 EXPERT_ACTION_SCALE_RAD = 0.25
 """The expert's joint target offset per unit action (rad), every joint."""
+EXPERT_COMMAND_LIMIT = 1.0
+"""The expert's command range, each of vx (m/s), vy (m/s) and the turning rate (rad/s) in
+[-1, 1] (holosoma's metadata)."""
 STILL_BELOW = 0.01
 """A command whose (vx, vy) and turning rate are both under this in norm is still: both feet's
 phases are pi (the expert stands)."""
@@ -63,13 +68,13 @@ def expert_last_action(env: CeerVectorEnv) -> np.ndarray:
 
 
 def command_lin_vel(env: CeerVectorEnv) -> np.ndarray:
-    """The command's (vx, vy) in the heading frame (m/s). Shape: (N, 2)"""
-    return vcmd.commanded_velocity(env)[:, 0:2]
+    """The command's (vx, vy) in the heading frame (m/s), clipped to the expert's range. Shape: (N, 2)"""
+    return np.clip(vcmd.commanded_velocity(env)[:, 0:2], -EXPERT_COMMAND_LIMIT, EXPERT_COMMAND_LIMIT)
 
 
 def command_ang_vel(env: CeerVectorEnv) -> np.ndarray:
-    """The command's turning rate (rad/s). Shape: (N, 1)"""
-    return vcmd.commanded_velocity(env)[:, 2:3]
+    """The command's turning rate (rad/s), clipped to the expert's range. Shape: (N, 1)"""
+    return np.clip(vcmd.commanded_velocity(env)[:, 2:3], -EXPERT_COMMAND_LIMIT, EXPERT_COMMAND_LIMIT)
 
 
 def sin_phase(env: CeerVectorEnv, period_s: float) -> np.ndarray:
