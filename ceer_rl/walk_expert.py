@@ -26,12 +26,7 @@ import torch
 from tensordict import TensorDict
 from torch import nn
 
-from ceer_envs.mdp.loco_expert import (
-    EXPERT_ACTION_SCALE_RAD,
-    EXPERT_COMMAND_COLUMNS,
-    EXPERT_COMMAND_LIMIT,
-    LOCO_EXPERT,
-)
+from ceer_envs.mdp.loco_expert import EXPERT_ACTION_SCALE_RAD, LOCO_EXPERT
 from ceer_rl.imitation import ImitationPPO
 from ceer_robots import assets
 from ceer_robots.g1 import JOINT_DRIVES, JOINT_NAMES
@@ -153,93 +148,31 @@ class ExpertMLP(nn.Module):
         return self.mlp(x)
 
 
-def competence_box(imitate_within: dict | None) -> dict[str, tuple[float, float]]:
-    """``algo.algorithm.imitate_within`` checked: the commands whose expert's gait is a label, as
-    ``{axis: (low, high)}`` for axes of ``EXPERT_COMMAND_COLUMNS`` (vx and vy in m/s, the turning
-    rate in rad/s); an axis left out is not bounded. Each bound lies strictly inside the expert's
-    clipped range (``EXPERT_COMMAND_LIMIT``), where its input still tells the command apart."""
-    if not imitate_within:
-        return {}
-    where = "algo.algorithm.imitate_within"
-    if not isinstance(imitate_within, dict):
-        raise ValueError(f"{where}: {imitate_within!r}; expected a mapping of {sorted(EXPERT_COMMAND_COLUMNS)} "
-                         "to [low, high]")
-    unknown = sorted(set(imitate_within) - set(EXPERT_COMMAND_COLUMNS))
-    if unknown:
-        raise ValueError(f"{where}: unknown axes {unknown}; expected some of {sorted(EXPERT_COMMAND_COLUMNS)}")
-    box = {}
-    for axis, bounds in imitate_within.items():
-        try:
-            low, high = (float(b) for b in bounds)
-        except (TypeError, ValueError):
-            raise ValueError(f"{where}.{axis}: {bounds!r}; expected [low, high]") from None
-        if not -EXPERT_COMMAND_LIMIT < low < high < EXPERT_COMMAND_LIMIT:
-            raise ValueError(f"{where}.{axis}: [{low}, {high}]; expected -{EXPERT_COMMAND_LIMIT} < low < high < "
-                             f"{EXPERT_COMMAND_LIMIT} (the expert reads the command clipped to its range, so a bound "
-                             "at its edge could not tell a command within from one beyond)")
-        box[axis] = (low, high)
-    return box
-
-
 class ExpertImitationPPO(ImitationPPO):
     """The walker's training (``ceer_rl.imitation.ImitationPPO``): in the imitation stage its actor
     learns the expert's actions (:class:`ExpertMLP` on the group ``teacher_group``) on its own
     rollouts while the critic learns the walking task's returns; then PPO on the task's rewards,
     with ``ppo_imitation_coef`` times the imitation loss.
 
-    ``imitate_within`` (:func:`competence_box`) limits the imitation to the samples whose command
-    lies in a box, read off the expert's own input: where the expert walks the command it is a
-    label, beyond its competence (it runs a third of a fast backward command) PPO is left alone.
-    The loss is then the mean over the samples within; the share within is logged.
-
     The expert is a vendor file, fetched and never committed, so checkpoints do not keep it:
     ``init_from: expert:NAME`` loads it at the start (:func:`expert_state`'s checkpoint: the teacher
     alone; the actor and critic start fresh) and again when a run resumes (``ceer_rl.train``)."""
 
-    def __init__(self, actor, critic, storage, teacher_group: str = LOCO_EXPERT,
-                 imitate_within: dict | None = None, **kwargs) -> None:
+    def __init__(self, actor, critic, storage, teacher_group: str = LOCO_EXPERT, **kwargs) -> None:
         super().__init__(actor, critic, storage, **kwargs)
         self.teacher_group = teacher_group
-        self.imitate_within = competence_box(imitate_within)
         self.teacher = ExpertMLP().to(self.device)
         self.teacher_loaded = False
-
-    @property
-    def has_aux_loss(self) -> bool:  # the share of samples imitated is logged beside the loss
-        return bool(self.imitate_within) and (self.imitation or self.ppo_imitation_coef > 0)
-
-    def _expert_input(self, obs: TensorDict) -> torch.Tensor:
-        if self.teacher_group not in obs.keys():
-            raise ValueError(f"ExpertImitationPPO: the env gives no {self.teacher_group!r} group, the expert's input "
-                             f"(task.loco_expert: true); it gives {list(obs.keys())}")
-        return obs[self.teacher_group]
-
-    def imitation_weight(self, expert_input: torch.Tensor) -> torch.Tensor | None:
-        """1 for the samples whose command lies within ``imitate_within``, else 0 (None: no box,
-        every sample). Shape: (N,)"""
-        if not self.imitate_within:
-            return None
-        within = torch.ones(expert_input.shape[0], dtype=torch.bool, device=expert_input.device)
-        for axis, (low, high) in self.imitate_within.items():
-            value = expert_input[:, EXPERT_COMMAND_COLUMNS[axis]]
-            within &= (value >= low) & (value <= high)
-        return within.to(expert_input.dtype)
 
     def _imitation_loss(self, obs: TensorDict, context) -> torch.Tensor:
         if not self.teacher_loaded:
             raise RuntimeError("ExpertImitationPPO: no expert loaded (init_from: expert:NAME names it)")
-        expert_input = self._expert_input(obs)
+        if self.teacher_group not in obs.keys():
+            raise ValueError(f"ExpertImitationPPO: the env gives no {self.teacher_group!r} group, the expert's input "
+                             f"(task.loco_expert: true); it gives {list(obs.keys())}")
         with torch.no_grad():
-            target = self.teacher(expert_input)
-        per_sample = torch.mean((self.actor(obs) - target) ** 2, dim=-1)
-        weight = self.imitation_weight(expert_input)
-        if weight is None:
-            return per_sample.mean()
-        return (weight * per_sample).sum() / weight.sum().clamp_min(1.0)
-
-    def _aux_loss(self, obs: TensorDict, context) -> tuple[float, dict[str, float]]:
-        weight = self.imitation_weight(self._expert_input(obs)) if self.imitate_within else None
-        return 0.0, ({} if weight is None else {"imitated_share": weight.mean().item()})
+            target = self.teacher(obs[self.teacher_group])
+        return torch.mean((self.actor(obs) - target) ** 2)
 
     def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
         """An expert (:func:`expert_state`: the teacher only; returns False) or a checkpoint of this

@@ -52,15 +52,14 @@ def test_no_force_ablation_turns_the_forces_off():
 
 OWN_ALGORITHMS = {"student": "ceer_rl.student:StudentPPO", "ppo_student": "ceer_rl.student:StudentPPO",
                   "walker": "ceer_rl.walk_expert:ExpertImitationPPO",
-                  "ppo_walker": "ceer_rl.walk_expert:ExpertImitationPPO",
-                  "walker_ppo_competent": "ceer_rl.walk_expert:ExpertImitationPPO"}
+                  "ppo_walker": "ceer_rl.walk_expert:ExpertImitationPPO"}
 """Configs whose last phase's algorithm is not rsl-rl's PPO."""
 
 
 @pytest.mark.parametrize("group, option", GROUP_OPTIONS)
 def test_every_config_composes(group, option):
     # ablations and experiments are deltas of the tracking task's settings: on the teacher stage, but
-    # for an experiment that selects its own stage (walker_ppo_competent: the walker)
+    # for an experiment that selects its own stage (none does now)
     global_delta = group in ("ablation", "experiment")
     own_stage = "override /stage" in (CONF / group / f"{option}.yaml").read_text()
     cfg = _compose([TRACK_STAGE, f"{group}={option}"] if global_delta and not own_stage else [f"{group}={option}"])

@@ -60,9 +60,6 @@ def test_the_group_is_the_experts_input_in_its_order_and_units():
     assert layout[-1]["stop"] == walk_expert.INPUT_WIDTH
     o = env.observations()[lx.LOCO_EXPERT]
     cols = {t["term"]: slice(t["start"], t["stop"]) for t in layout}
-    assert lx.EXPERT_COMMAND_COLUMNS == {"lin_vel_x_m_s": cols["command_lin_vel"].start,
-                                         "lin_vel_y_m_s": cols["command_lin_vel"].start + 1,
-                                         "yaw_rate_rad_s": cols["command_ang_vel"].start}
     np.testing.assert_allclose(o[:, cols["actions"]], obs.last_action(env) * env.action_scale / 0.25, rtol=1e-6)
     np.testing.assert_allclose(o[:, cols["base_ang_vel"]], 0.25 * state.root_ang_vel_b(env), rtol=1e-6, atol=1e-7)
     q_rel = state.joint_pos(env) - env.default_joint_pos
@@ -176,63 +173,6 @@ def test_bad_expert_names_and_files(tmp_path):
         walk_expert.expert_state(_expert_onnx(tmp_path / "e.onnx"), np.ones(12))
 
 
-# --------------------------------------------------------------------------- imitating within a box
-def _expert_ppo(**kw):
-    import torch
-    from rsl_rl.models import MLPModel
-    from rsl_rl.storage import RolloutStorage
-    from tensordict import TensorDict
-
-    obs = TensorDict({"proprio": torch.randn(6, 5, generator=torch.Generator().manual_seed(0)),
-                      lx.LOCO_EXPERT: torch.zeros(6, walk_expert.INPUT_WIDTH)}, batch_size=[6])
-    dist = {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"}
-    actor = MLPModel(obs, {"actor": ["proprio"]}, "actor", 29, [8], distribution_cfg=dist)
-    critic = MLPModel(obs, {"critic": ["proprio"]}, "critic", 1, [8])
-    alg = walk_expert.ExpertImitationPPO(actor, critic, RolloutStorage("rl", 6, 2, obs, [29], "cpu"), **kw)
-    for p in alg.teacher.parameters():  # an expert that answers 0 to everything
-        p.data.zero_()
-    alg.teacher_loaded = True
-    return alg, obs
-
-
-def test_the_imitation_is_the_mean_over_the_samples_whose_command_is_within_the_box():
-    import torch
-
-    box = {"lin_vel_x_m_s": [-0.3, 0.5], "yaw_rate_rad_s": [-0.9, 0.9]}
-    alg, obs = _expert_ppo(imitate_within=box)
-    x = obs[lx.LOCO_EXPERT]
-    vx, vy, yaw = (lx.EXPERT_COMMAND_COLUMNS[a] for a in ("lin_vel_x_m_s", "lin_vel_y_m_s", "yaw_rate_rad_s"))
-    # within, beyond backwards (-1: the clipped -1.6), beyond in turning, within at the edge, within
-    # with any vy (not bounded), beyond forwards
-    x[:, vx] = torch.tensor([0.0, -1.0, 0.2, 0.5, -0.3, 0.6])
-    x[:, yaw] = torch.tensor([0.5, 0.0, 0.95, -0.9, 0.0, 0.0])
-    x[:, vy] = torch.tensor([0.0, 0.0, 0.0, 0.0, 0.99, 0.0])
-    np.testing.assert_array_equal(alg.imitation_weight(x).numpy(), [1, 0, 0, 1, 1, 0])
-    with torch.no_grad():
-        per_sample = (alg.actor(obs) ** 2).mean(dim=-1)  # the expert's 0 is the label
-        assert torch.isclose(alg._imitation_loss(obs, None), per_sample[[0, 3, 4]].mean())
-    assert alg._aux_loss(obs, None)[1] == {"imitated_share": 0.5}
-    x[:, vx] = -1.0  # none within: nothing imitated
-    assert alg._imitation_loss(obs, None).item() == 0.0
-    # without a box every sample is a label, and nothing else is logged
-    plain, obs = _expert_ppo()
-    with torch.no_grad():
-        assert torch.isclose(plain._imitation_loss(obs, None), (plain.actor(obs) ** 2).mean())
-    assert plain.imitation_weight(obs[lx.LOCO_EXPERT]) is None and not plain.has_aux_loss
-
-
-@pytest.mark.parametrize("box, match", [
-    ({"lin_vel_z_m_s": [0, 1]}, r"unknown axes \['lin_vel_z_m_s'\]"),
-    ({"lin_vel_x_m_s": [0.5, -0.3]}, r"lin_vel_x_m_s: \[0.5, -0.3\]; expected -1.0 < low < high < 1.0"),
-    ({"yaw_rate_rad_s": [-1.0, 0.5]}, r"yaw_rate_rad_s: \[-1.0, 0.5\].*could not tell"),
-    ({"lin_vel_y_m_s": 0.3}, r"lin_vel_y_m_s: 0.3; expected \[low, high\]"),
-    ([0.1, 0.2], r"expected a mapping"),
-])
-def test_a_bad_box_is_refused_naming_the_field(box, match):
-    with pytest.raises(ValueError, match=r"algo.algorithm.imitate_within.*" + match):
-        walk_expert.competence_box(box)
-
-
 # --------------------------------------------------------------------------- the pinned expert
 def test_the_pinned_expert_walks_here_through_the_group():
     """holosoma's PPO expert (fetched from its pinned wheel) on the env's group, 4 s per command
@@ -293,13 +233,6 @@ def test_the_walker_imitates_the_expert_then_runs_ppo_and_resumes_in_its_stage(t
     resumed_imitation, ppo = second.stdout.split("Learning iteration 3/")
     assert "Mean imitation loss" in resumed_imitation  # iteration 2 imitates the reloaded expert
     assert "Mean surrogate loss" in ppo and "Mean imitation loss" not in ppo  # PPO from iteration 3
-
-
-def test_a_walker_imitating_within_a_box_logs_the_share_it_imitates(tmp_path):
-    run = tmp_path / "boxed"
-    done = _train_walker(run, 2, "+algo.algorithm.imitate_within={lin_vel_x_m_s:[-0.3,0.5]}")
-    assert done.returncode == 0, done.stderr[-3000:]
-    assert "Mean imitated_share loss" in done.stdout and "Mean imitation loss" in done.stdout
 
 
 def test_imitating_without_the_experts_group_is_refused_by_name(tmp_path):

@@ -43,10 +43,6 @@ EXPERT_ACTION_SCALE_RAD = 0.25
 EXPERT_COMMAND_LIMIT = 1.0
 """The expert's command range, each of vx (m/s), vy (m/s) and the turning rate (rad/s) in
 [-1, 1] (holosoma's metadata)."""
-EXPERT_COMMAND_COLUMNS = {"lin_vel_x_m_s": 33, "lin_vel_y_m_s": 34, "yaw_rate_rad_s": 32}
-"""Where the group holds the command the expert reads (clipped to ``EXPERT_COMMAND_LIMIT``): vx
-and vy (``command_lin_vel``) and the turning rate (``command_ang_vel``), after ``actions`` (29)
-and ``base_ang_vel`` (3) in the alphabetical order."""
 STILL_BELOW = 0.01
 """A command whose (vx, vy) and turning rate are both under this in norm is still: both feet's
 phases are pi (the expert stands)."""
